@@ -1,0 +1,41 @@
+cmake_minimum_required(VERSION 3.25)
+project(scanforge VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(SCANFORGE_TESTS "Build the tests" ON)
+option(SCANFORGE_BENCHMARKS "Build the benchmarks" ON)
+option(SCANFORGE_SANITIZE "Build with ASan and UBSan" OFF)
+option(SCANFORGE_FORCE_SCALAR "Use the plain scalar kernels everywhere" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(SCANFORGE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(cmake/ScanforgeLibrary.cmake)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(PNG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_subdirectory(fixedpoint)
+add_subdirectory(pipeline)
+add_subdirectory(hal)
+add_subdirectory(firmware)
+
+if(SCANFORGE_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,55 @@
+#pragma once
+// Every pipeline parameter, with its documented default. firmware/ fills this from TOML
+// (see docs in README "Configuration"); the pipeline never reads files itself.
+#include <array>
+#include <cstdint>
+
+#include <Eigen/Core>
+
+namespace sf::pipe {
+
+struct PreprocessConfig {
+  float min_depth_m = 0.3f;   // nearer samples are dropped (Kinect v1 cannot measure them)
+  float max_depth_m = 4.0f;   // farther samples are dropped (noise grows with z^2)
+  // Region of interest, in input pixels cut from each border; 0 keeps the whole image.
+  int roi_left = 0, roi_top = 0, roi_right = 0, roi_bottom = 0;
+  int morph_close_radius = 0;  // 0 = off; fills holes narrower than 2r+1 pixels
+  int erode_radius = 0;        // 0 = off; drops samples within r pixels of a hole (edge noise)
+  int bilateral_radius = 3;              // half-width of the window, compute pixels
+  float bilateral_sigma_space_px = 4.5f; // spatial Gaussian sigma, compute pixels
+  float bilateral_sigma_depth_m = 0.03f; // range Gaussian sigma; a larger step is kept as an edge
+};
+
+struct IcpConfig {
+  static constexpr int kLevels = 3;
+  std::array<int, kLevels> iterations_coarse_to_fine{4, 5, 10};
+  float distance_threshold_m = 0.10f;  // correspondences farther apart are rejected
+  float angle_threshold_deg = 20.0f;   // and so are those whose normals differ more
+  float max_residual_m = 0.03f;        // tracking is LOST above this point-to-plane RMS (finest level)
+  float min_inlier_fraction = 0.10f;   // or below this share of valid compute pixels
+};
+
+struct VolumeConfig {
+  Eigen::Vector3i resolution{256, 256, 256};
+  Eigen::Vector3f size_m{3.0f, 3.0f, 3.0f};
+  float truncation_m = 0.03f;     // TSDF band half-width
+  std::uint8_t max_weight = 64;   // running-average cap; keeps the model adaptable
+  // Where the first camera sits in the volume, as fractions of size_m: centred in x and y,
+  // behind the near face in z so that the volume lies in front of it.
+  Eigen::Vector3f first_camera_at{0.5f, 0.5f, -0.1f};
+};
+
+struct RaycastConfig {
+  float step_fraction_of_truncation = 0.8f;  // march step while far from the surface
+};
+
+struct PipelineConfig {
+  int compute_width = 320;   // the input is reduced to this by block averaging
+  int compute_height = 240;
+  PreprocessConfig preprocess;
+  IcpConfig icp;
+  VolumeConfig volume;
+  RaycastConfig raycast;
+};
+
+}  // namespace sf::pipe

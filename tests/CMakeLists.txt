@@ -1,0 +1,41 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Test code finds ../shared/data and the project's own clip through these.
+set(test_defs SF_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SF_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
+              SF_SCANFORGE_BIN="$<TARGET_FILE:scanforge>")
+
+# One test binary per layer: tests/<layer>/*.cpp. Discovery runs at test time so that the
+# aarch64 build lists its tests through the emulator.
+function(scanforge_tests layer lib)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  set(target sf_${layer}_tests)
+  add_executable(${target} ${sources})
+  target_link_libraries(${target} PRIVATE ${lib} GTest::gtest GTest::gmock GTest::gtest_main)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${target} PRIVATE ${test_defs})
+  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 120
+                       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} PROPERTIES LABELS "${layer};${ARGN}")
+endfunction()
+
+scanforge_tests(fixedpoint sf_fixedpoint unit)
+scanforge_tests(pipeline sf_pipeline unit)
+scanforge_tests(hal sf_hal unit)
+scanforge_tests(firmware sf_firmware unit)
+# End-to-end runs of whole sequences: host Release only (too slow for sanitizers and qemu).
+scanforge_tests(e2e sf_firmware slow)
+if(TARGET sf_e2e_tests)
+  add_dependencies(sf_e2e_tests scanforge)
+endif()
+
+if(SCANFORGE_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+  if(bench_sources)
+    add_executable(sf_bench ${bench_sources})
+    target_link_libraries(sf_bench PRIVATE sf_firmware benchmark::benchmark benchmark::benchmark_main)
+  endif()
+endif()

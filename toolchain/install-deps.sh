@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Installs every Debian package that the build and the tests need.
+# Idempotent: prints nothing and touches no network when all are present.
+set -euo pipefail
+
+packages=(
+  # host build
+  build-essential cmake ninja-build pkg-config git python3
+  # libraries
+  libeigen3-dev libpng-dev zlib1g-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+  # fuzzing and sanitizers (clang's libFuzzer and runtimes)
+  clang libclang-rt-14-dev
+  # aarch64 cross build and running its tests
+  crossbuild-essential-arm64 qemu-user mmdebstrap
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+echo "install-deps: installing ${missing[*]}"
+sudo_cmd=()
+[ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+export DEBIAN_FRONTEND=noninteractive
+"${sudo_cmd[@]}" apt-get update -qq
+"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
