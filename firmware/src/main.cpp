@@ -1,1 +1,60 @@
-int main() { return 0; }
+// scanforge: the board binary. Subcommands follow CONTRACTS.md.
+#include <iostream>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "firmware/scan.hpp"
+#include "firmware/sources.hpp"
+
+namespace {
+
+int run_devices() {
+  std::vector<sf::hal::SensorInfo> devices;
+  if (sf::hal::Status s = sf::fw::enumerate_sources(devices); !s) {
+    std::cerr << "scanforge: " << s.message() << "\n";
+    return 1;
+  }
+  for (const auto& d : devices) {
+    std::cout << d.uri << "  " << d.model;
+    for (const auto& m : d.modes) std::cout << "  " << m.width << "x" << m.height << "@" << m.fps;
+    std::cout << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"scanforge: a standalone 3-D scanner (KinectFusion on a depth camera)"};
+  app.require_subcommand(1);
+
+  sf::fw::ScanOptions scan;
+  CLI::App* scan_cmd = app.add_subcommand("scan", "run the full pipeline on one source and write the results");
+  scan_cmd->add_option("--source", scan.source,
+                       "synthetic:NAME | tum:DIR | folder:DIR (default: the built-in synthetic scene)");
+  scan_cmd->add_option("--frames", scan.frames, "stop after N frames (default: all)")->check(CLI::PositiveNumber);
+  scan_cmd->add_option("--intrinsics", scan.intrinsics, "fx,fy,cx,cy override, pixels at the source resolution");
+  scan_cmd->add_option("--depth-scale", scan.depth_scale, "raw units per metre for image-file sources (TUM: 5000)")
+      ->check(CLI::PositiveNumber);
+  scan_cmd->add_option("--config", scan.config_path, "TOML pipeline configuration (see config/default.toml)");
+  scan_cmd->add_option("--mesh", scan.mesh_path, "mesh output: .ply, .stl or .obj")->capture_default_str();
+  scan_cmd->add_option("--trajectory", scan.trajectory_path, "camera poses, TUM format, one line per frame");
+  scan_cmd->add_option("--stats", scan.stats_path, "JSON run report");
+
+  app.add_subcommand("devices", "list the sensors found on every enabled backend");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "scanforge: " << e.what() << " (see scanforge --help)\n";
+    return 2;
+  }
+  if (app.got_subcommand("scan")) return sf::fw::run_scan(scan);
+  if (app.got_subcommand("devices")) return run_devices();
+  return 2;
+}

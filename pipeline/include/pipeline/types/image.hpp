@@ -5,6 +5,7 @@
 #include <cassert>
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 namespace sf::pipe {
@@ -22,6 +23,12 @@ struct ImageView {
   }
   T* row(int y) const { return data + static_cast<std::ptrdiff_t>(y) * stride; }
   bool empty() const { return data == nullptr || width == 0 || height == 0; }
+  // A writable view is also a read-only one.
+  operator ImageView<const T>() const
+    requires(!std::is_const_v<T>)
+  {
+    return {data, width, height, stride};
+  }
 };
 
 template <typename T>

@@ -1,0 +1,16 @@
+#pragma once
+// Atomic file output: the content goes to a temporary file beside the target, is flushed to
+// disk, and only then renamed over it. A failed write (disk full, say) leaves any earlier
+// file intact and no temporary behind.
+#include <cstdio>
+#include <functional>
+#include <string>
+
+namespace sf::fw {
+
+// writer returns false on a failed write; errno then tells why. what names the kind of file
+// in messages ("mesh", "trajectory"). On failure, error is one line naming the path.
+bool write_file_atomic(const std::string& path, const char* what,
+                       const std::function<bool(std::FILE*)>& writer, std::string& error);
+
+}  // namespace sf::fw

@@ -1,0 +1,25 @@
+#pragma once
+// `scanforge scan`: runs the whole pipeline on one source and writes mesh, trajectory, report.
+#include <cstddef>
+#include <string>
+
+namespace sf::fw {
+
+struct ScanOptions {
+  std::string source;            // empty = the built-in synthetic scene
+  std::size_t frames = 0;        // 0 = all
+  std::string intrinsics;        // "fx,fy,cx,cy" override, at the source resolution
+  double depth_scale = 0.0;      // raw units per metre; 0 = the source's default
+  std::string config_path;       // TOML; empty = defaults
+  std::string mesh_path = "scan.ply";
+  std::string trajectory_path;   // empty = not written
+  std::string stats_path;        // empty = not written
+};
+
+// Returns the process exit code: 0 on success, 1 on any error (one line on stderr).
+int run_scan(const ScanOptions& options);
+
+// Parses "fx,fy,cx,cy" (four positive numbers but cx, cy may be any value).
+bool parse_intrinsics(const std::string& text, float& fx, float& fy, float& cx, float& cy);
+
+}  // namespace sf::fw

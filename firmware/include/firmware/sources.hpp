@@ -1,0 +1,24 @@
+#pragma once
+// The one place where a depth backend is picked: from the --source URI's scheme, at start-up.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hal/depth_sensor.hpp"
+
+namespace sf::fw {
+
+struct SourceOptions {
+  double raw_per_metre = 0.0;  // --depth-scale for image-file sources; 0 = the source's default
+};
+
+// The default when --source is not given: the built-in synthetic scene.
+inline constexpr const char* kDefaultSource = "synthetic:tabletop";
+
+// Makes and opens the backend for uri ("synthetic:NAME", "tum:DIR", "folder:DIR", ...).
+hal::Status open_source(const std::string& uri, const SourceOptions& options, std::unique_ptr<hal::DepthSensor>& out);
+
+// Every enabled backend's devices or streams.
+hal::Status enumerate_sources(std::vector<hal::SensorInfo>& out);
+
+}  // namespace sf::fw

@@ -1,0 +1,235 @@
+#include "firmware/config.hpp"
+
+#include <cerrno>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string_view>
+
+#include <toml++/toml.h>
+
+namespace sf::fw {
+namespace {
+
+// Reads one table's keys against a fixed schema: unknown keys and bad values become errors.
+class TableReader {
+ public:
+  TableReader(const toml::table* table, std::string section, const std::string& source, std::string& error)
+      : table_(table), section_(std::move(section)), source_(source), error_(error) {}
+
+  bool ok() const { return error_.empty(); }
+
+  void real(std::string_view key, float& out, double lo, double hi) {
+    const toml::node* node = take(key);
+    if (!node || !ok()) return;
+    const auto value = node->value<double>();  // integers are accepted as reals too
+    if (!value) return fail_type(key, "a number");
+    if (!(*value >= lo && *value <= hi)) return fail_range(key, format(*value), lo, hi);
+    out = static_cast<float>(*value);
+  }
+
+  template <typename Int>
+  void integer(std::string_view key, Int& out, std::int64_t lo, std::int64_t hi) {
+    const toml::node* node = take(key);
+    if (!node || !ok()) return;
+    const auto value = node->as_integer();
+    if (!value) return fail_type(key, "an integer");
+    if (value->get() < lo || value->get() > hi) return fail_range(key, std::to_string(value->get()), lo, hi);
+    out = static_cast<Int>(value->get());
+  }
+
+  // A number for all three axes, or an array of three.
+  template <typename Vec>
+  void vector3(std::string_view key, Vec& out, double lo, double hi, bool integral) {
+    const toml::node* node = take(key);
+    if (!node || !ok()) return;
+    if (const toml::array* array = node->as_array()) {
+      if (array->size() != 3) return fail_type(key, "3 numbers");
+      for (std::size_t i = 0; i < 3 && ok(); ++i) element(key, (*array)[i], out[static_cast<int>(i)], lo, hi, integral);
+    } else {
+      typename Vec::Scalar single{};
+      element(key, *node, single, lo, hi, integral);
+      if (ok()) out.setConstant(single);
+    }
+  }
+
+  template <std::size_t N>
+  void int_array(std::string_view key, std::array<int, N>& out, int lo, int hi) {
+    const toml::node* node = take(key);
+    if (!node || !ok()) return;
+    const toml::array* array = node->as_array();
+    if (!array || array->size() != N) return fail_type(key, std::to_string(N) + " integers");
+    for (std::size_t i = 0; i < N && ok(); ++i) {
+      const auto value = (*array)[i].value<std::int64_t>();
+      if (!value || !(*array)[i].is_integer()) return fail_type(key, std::to_string(N) + " integers");
+      if (*value < lo || *value > hi) return fail_range(key, std::to_string(*value), lo, hi);
+      out[i] = static_cast<int>(*value);
+    }
+  }
+
+  // Call last: every key in the table must have been read.
+  void reject_unknown_keys() {
+    if (!table_ || !ok()) return;
+    for (const auto& [key, node] : *table_) {
+      if (!known_.count(std::string(key.str())))
+        error_ = source_ + ": unknown key '" + section_ + "." + std::string(key.str()) + "'";
+      if (!ok()) return;
+    }
+  }
+
+ private:
+  const toml::node* take(std::string_view key) {
+    known_.insert(std::string(key));
+    return table_ ? table_->get(key) : nullptr;
+  }
+  template <typename T>
+  void element(std::string_view key, const toml::node& node, T& out, double lo, double hi, bool integral) {
+    if (integral && !node.is_integer()) return fail_type(key, "integers");
+    const auto value = node.value<double>();
+    if (!value) return fail_type(key, "numbers");
+    if (!(*value >= lo && *value <= hi)) return fail_range(key, format(*value), lo, hi);
+    out = static_cast<T>(*value);
+  }
+  static std::string format(double value) {
+    std::ostringstream text;
+    text << value;
+    return text.str();
+  }
+  void fail_type(std::string_view key, const std::string& expected) {
+    error_ = source_ + ": " + section_ + "." + std::string(key) + " must be " + expected;
+  }
+  template <typename T>
+  void fail_range(std::string_view key, const std::string& value, T lo, T hi) {
+    error_ = source_ + ": " + section_ + "." + std::string(key) + " = " + value + " is out of range [" +
+             format(static_cast<double>(lo)) + ", " + format(static_cast<double>(hi)) + "]";
+  }
+
+  const toml::table* table_;
+  std::string section_;
+  const std::string& source_;
+  std::string& error_;
+  std::set<std::string> known_;
+};
+
+const char* const kSections[] = {"compute", "preprocess", "icp", "volume", "raycast"};
+
+bool check_sections(const toml::table& root, const std::string& source, std::string& error) {
+  for (const auto& [key, node] : root) {
+    bool known = false;
+    for (const char* section : kSections) known = known || key.str() == section;
+    if (!known) {
+      error = source + ": unknown key '" + std::string(key.str()) + "'";
+      return false;
+    }
+    if (!node.is_table()) {
+      error = source + ": '" + std::string(key.str()) + "' must be a table ([" + std::string(key.str()) + "])";
+      return false;
+    }
+  }
+  return true;
+}
+
+void read_all(const toml::table& root, const std::string& source, pipe::PipelineConfig& c, std::string& error) {
+  {
+    TableReader r(root["compute"].as_table(), "compute", source, error);
+    r.integer("width", c.compute_width, 16, 4096);
+    r.integer("height", c.compute_height, 16, 4096);
+    r.reject_unknown_keys();
+  }
+  {
+    auto& p = c.preprocess;
+    TableReader r(root["preprocess"].as_table(), "preprocess", source, error);
+    r.real("min_depth_m", p.min_depth_m, 0.0, 20.0);
+    r.real("max_depth_m", p.max_depth_m, 0.01, 20.0);
+    r.integer("roi_left", p.roi_left, 0, 4096);
+    r.integer("roi_top", p.roi_top, 0, 4096);
+    r.integer("roi_right", p.roi_right, 0, 4096);
+    r.integer("roi_bottom", p.roi_bottom, 0, 4096);
+    r.integer("morph_close_radius", p.morph_close_radius, 0, 8);
+    r.integer("erode_radius", p.erode_radius, 0, 8);
+    r.integer("bilateral_radius", p.bilateral_radius, 0, 10);
+    r.real("bilateral_sigma_space_px", p.bilateral_sigma_space_px, 0.1, 50.0);
+    r.real("bilateral_sigma_depth_m", p.bilateral_sigma_depth_m, 0.0001, 1.0);
+    r.reject_unknown_keys();
+  }
+  {
+    auto& i = c.icp;
+    TableReader r(root["icp"].as_table(), "icp", source, error);
+    r.int_array("iterations", i.iterations_coarse_to_fine, 0, 100);
+    r.real("distance_threshold_m", i.distance_threshold_m, 0.001, 1.0);
+    r.real("angle_threshold_deg", i.angle_threshold_deg, 1.0, 90.0);
+    r.real("max_residual_m", i.max_residual_m, 0.0001, 1.0);
+    r.real("min_inlier_fraction", i.min_inlier_fraction, 0.0, 1.0);
+    r.real("max_translation_per_frame_m", i.max_translation_per_frame_m, 0.001, 10.0);
+    r.real("max_rotation_per_frame_deg", i.max_rotation_per_frame_deg, 0.1, 180.0);
+    r.reject_unknown_keys();
+  }
+  {
+    auto& v = c.volume;
+    TableReader r(root["volume"].as_table(), "volume", source, error);
+    r.vector3("resolution", v.resolution, 8, 1024, true);
+    r.vector3("size_m", v.size_m, 0.05, 20.0, false);
+    r.real("truncation_m", v.truncation_m, 0.0001, 1.0);
+    r.integer("max_weight", v.max_weight, 1, 255);
+    r.vector3("first_camera_at", v.first_camera_at, -10.0, 10.0, false);
+    r.reject_unknown_keys();
+  }
+  {
+    TableReader r(root["raycast"].as_table(), "raycast", source, error);
+    r.real("step_fraction_of_truncation", c.raycast.step_fraction_of_truncation, 0.05, 1.0);
+    r.reject_unknown_keys();
+  }
+}
+
+// Rules between keys, checked after each key is known to be in its own range.
+bool check_consistency(const pipe::PipelineConfig& c, const std::string& source, std::string& error) {
+  if (c.preprocess.min_depth_m >= c.preprocess.max_depth_m) {
+    error = source + ": preprocess.min_depth_m must be less than preprocess.max_depth_m";
+    return false;
+  }
+  const float voxel = (c.volume.size_m.cwiseQuotient(c.volume.resolution.cast<float>())).maxCoeff();
+  if (c.volume.truncation_m < voxel) {
+    std::ostringstream text;
+    text << source << ": volume.truncation_m = " << c.volume.truncation_m << " is smaller than one voxel ("
+         << voxel << " m)";
+    error = text.str();
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+bool parse_config(const std::string& toml_text, const std::string& source_name, pipe::PipelineConfig& config,
+                  std::string& error) {
+  error.clear();
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, source_name);  // Debian's toml++ is built with exceptions
+  } catch (const toml::parse_error& e) {
+    error = source_name + ":" + std::to_string(e.source().begin.line) + ":" +
+            std::to_string(e.source().begin.column) + ": " + std::string(e.description());
+    return false;
+  }
+  if (!check_sections(root, source_name, error)) return false;
+  pipe::PipelineConfig loaded = config;
+  read_all(root, source_name, loaded, error);
+  if (!error.empty() || !check_consistency(loaded, source_name, error)) return false;
+  config = loaded;
+  return true;
+}
+
+bool load_config(const std::string& path, pipe::PipelineConfig& config, std::string& error) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) {
+    error = "cannot read config " + path + ": " + std::strerror(errno);
+    return false;
+  }
+  std::ostringstream text;
+  text << file.rdbuf();
+  return parse_config(text.str(), path, config, error);
+}
+
+}  // namespace sf::fw

@@ -1,0 +1,166 @@
+#include "firmware/scan.hpp"
+
+#include <cinttypes>
+#include <cmath>
+#include <cstdlib>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <vector>
+
+#include "firmware/allocation_counter.hpp"
+#include "firmware/atomic_file.hpp"
+#include "firmware/config.hpp"
+#include "firmware/mesh_export.hpp"
+#include "firmware/run_report.hpp"
+#include "firmware/sources.hpp"
+#include "pipeline/pipeline.hpp"
+
+namespace sf::fw {
+namespace {
+
+struct TrajectoryLine {
+  double timestamp_s;
+  pipe::Pose T_world_from_cam;
+};
+
+int fail(const std::string& message) {
+  std::cerr << "scanforge: " << message << "\n";
+  return 1;
+}
+
+bool write_trajectory(const std::string& path, const std::vector<TrajectoryLine>& lines, std::string& error) {
+  return write_file_atomic(path, "trajectory", [&](std::FILE* file) {
+    if (std::fprintf(file, "# timestamp tx ty tz qx qy qz qw (camera-to-world, metres)\n") < 0) return false;
+    for (const auto& line : lines) {
+      const Eigen::Vector3d t = line.T_world_from_cam.translation();
+      const Eigen::Quaterniond q(line.T_world_from_cam.linear());
+      if (std::fprintf(file, "%.6f %.6f %.6f %.6f %.7f %.7f %.7f %.7f\n", line.timestamp_s, t.x(), t.y(), t.z(), q.x(),
+                       q.y(), q.z(), q.w()) < 0)
+        return false;
+    }
+    return true;
+  }, error);
+}
+
+std::string absolute(const std::string& path) {
+  std::error_code ec;
+  const auto p = std::filesystem::absolute(path, ec);
+  return ec ? path : p.string();
+}
+
+}  // namespace
+
+bool parse_intrinsics(const std::string& text, float& fx, float& fy, float& cx, float& cy) {
+  std::istringstream in(text);
+  char c1 = 0, c2 = 0, c3 = 0;
+  if (!(in >> fx >> c1 >> fy >> c2 >> cx >> c3 >> cy) || c1 != ',' || c2 != ',' || c3 != ',') return false;
+  in >> std::ws;
+  return in.eof() && fx > 0 && fy > 0;
+}
+
+int run_scan(const ScanOptions& options) {
+  pipe::PipelineConfig config;
+  std::string error;
+  if (!options.config_path.empty() && !load_config(options.config_path, config, error)) return fail(error);
+
+  const std::string uri = options.source.empty() ? kDefaultSource : options.source;
+  std::unique_ptr<hal::DepthSensor> sensor;
+  SourceOptions source_options;
+  source_options.raw_per_metre = options.depth_scale;
+  if (hal::Status s = open_source(uri, source_options, sensor); !s) return fail(s.message());
+
+  pipe::Intrinsics K;
+  if (hal::Status s = sensor->intrinsics(K); !s) return fail(s.message());
+  if (!options.intrinsics.empty() && !parse_intrinsics(options.intrinsics, K.fx, K.fy, K.cx, K.cy))
+    return fail("--intrinsics '" + options.intrinsics + "': expected fx,fy,cx,cy with fx and fy positive");
+
+  hal::DepthFrame slot;
+  slot.allocate(sensor->mode());
+  pipe::Pipeline pipeline;
+  if (!pipeline.init(config, K, &error)) return fail(uri + ": " + error);
+  const auto& volume = pipeline.volume();
+  std::printf("scanforge: %s %dx%d -> compute %dx%d, volume %dx%dx%d over %.2fx%.2fx%.2f m, %.1f MiB fixed at start-up\n",
+              uri.c_str(), K.width, K.height, config.compute_width, config.compute_height, volume.resolution().x(),
+              volume.resolution().y(), volume.resolution().z(), volume.config().size_m.x(), volume.config().size_m.y(),
+              volume.config().size_m.z(), static_cast<double>(pipeline.memory_bytes()) / (1024.0 * 1024.0));
+
+  RunRecorder recorder;
+  recorder.reserve(options.frames > 0 ? options.frames : 4096);
+  std::vector<TrajectoryLine> trajectory;
+  trajectory.reserve(options.frames > 0 ? options.frames : 4096);
+  std::uint64_t allocations = 0;
+  int exit_code = 0;
+  const bool trace = std::getenv("SCANFORGE_TRACE") != nullptr;  // one line per frame on stderr
+  if (hal::Status s = sensor->start(); !s) return fail(s.message());
+  while (options.frames == 0 || recorder.frames() < options.frames) {
+    hal::Status s = sensor->read(slot);
+    if (s.code() == hal::StatusCode::end_of_stream) break;
+    if (!s) {
+      // Keep what was reconstructed so far: write it out, then report the failure.
+      std::cerr << "scanforge: " << s.message() << " (stopping after " << recorder.frames() << " frames)\n";
+      exit_code = 1;
+      break;
+    }
+    pipe::FrameResult result;
+    {
+      AllocationScope scope;  // counts what the pipeline itself allocates per frame
+      result = pipeline.process(slot.depth_mm.view());
+      allocations += scope.count();
+    }
+    recorder.record(result);
+    if (trace) {
+      int model_valid = 0;
+      const auto& model = pipeline.model_maps();
+      for (std::size_t i = 0; i < model.vertices.size(); ++i) model_valid += !std::isnan(model.vertices.data()[i].x());
+      std::fprintf(stderr, "frame %zu: %s (%s) rms %.4f m, inliers %d/%d, model %d, %d iterations, %.1f ms\n",
+                   recorder.frames() - 1, result.track.state == pipe::TrackingState::ok ? "tracked" : "LOST",
+                   result.track.reason, static_cast<double>(result.track.residual_rms_m), result.track.inliers,
+                   result.track.valid_pixels, model_valid, result.track.iterations, result.times.total_ms);
+    }
+    trajectory.push_back({slot.timestamp_s, pipeline.T_world_from_cam()});
+  }
+  (void)sensor->stop();
+
+  std::printf("frames %zu, tracked %zu, lost %zu; median %.1f ms/frame\n", recorder.frames(), recorder.tracked(),
+              recorder.lost(), recorder.frame_ms().median);
+
+  pipe::Mesh mesh;
+  pipeline.extract_mesh(mesh);
+  if (!options.mesh_path.empty()) {
+    if (hal::Status written = write_mesh(mesh, options.mesh_path); !written) {
+      std::cerr << "scanforge: " << written.message() << "\n";
+      exit_code = 1;
+    } else {
+      std::printf("mesh written to %s (%zu vertices, %zu triangles)\n", absolute(options.mesh_path).c_str(),
+                  mesh.vertices.size(), mesh.triangles.size());
+    }
+  }
+  if (!options.trajectory_path.empty()) {
+    if (!write_trajectory(options.trajectory_path, trajectory, error)) {
+      std::cerr << "scanforge: " << error << "\n";
+      exit_code = 1;
+    } else {
+      std::printf("trajectory written to %s\n", absolute(options.trajectory_path).c_str());
+    }
+  }
+  if (!options.stats_path.empty()) {
+    RunFacts facts;
+    facts.allocations_after_init = allocations;
+    facts.peak_rss_mib = peak_rss_mib();
+    const std::string json = run_report_json(recorder, pipeline, facts);
+    if (!write_file_atomic(options.stats_path, "run report", [&](std::FILE* f) {
+          return std::fwrite(json.data(), 1, json.size(), f) == json.size();
+        }, error)) {
+      std::cerr << "scanforge: " << error << "\n";
+      exit_code = 1;
+    } else {
+      std::printf("run report written to %s\n", absolute(options.stats_path).c_str());
+    }
+  }
+  return exit_code;
+}
+
+}  // namespace sf::fw

@@ -1,0 +1,51 @@
+#pragma once
+// Per-correspondence ICP kernel: finds the model point for one live pixel and forms its
+// point-to-plane row. Shared by every loop over the live map.
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "pipeline/kernels/maps_shared.hpp"
+#include "pipeline/maps.hpp"
+#include "pipeline/types/intrinsics.hpp"
+
+namespace sf::pipe {
+
+struct IcpThresholds {
+  float max_distance_sq = 0.0f;  // metres^2
+  float min_normal_cos = 0.0f;
+};
+
+// Row of the linearised system for x = (rotation rx ry rz, translation tx ty tz):
+// residual r = n_model . (v_model - v_live_volume), row a = [v_live_volume x n_model, n_model].
+struct IcpRow {
+  Eigen::Matrix<float, 6, 1> a;
+  float r;
+};
+
+// R, t: current estimate volume_from_cam. R_model_inv, t_model_inv: model_cam_from_volume.
+inline bool icp_row_at(const SurfaceMaps& live, const SurfaceMaps& model, const Intrinsics& K,
+                       const Eigen::Matrix3f& R, const Eigen::Vector3f& t, const Eigen::Matrix3f& R_model_inv,
+                       const Eigen::Vector3f& t_model_inv, const IcpThresholds& th, int x, int y, IcpRow& row) {
+  const Eigen::Vector3f& v_cam = live.vertices.at(x, y);
+  const Eigen::Vector3f& n_cam = live.normals.at(x, y);
+  if (!is_valid(v_cam) || !is_valid(n_cam)) return false;
+  const Eigen::Vector3f v = R * v_cam + t;
+  const Eigen::Vector3f p_model_cam = R_model_inv * v + t_model_inv;
+  if (!(p_model_cam.z() > 0.0f)) return false;
+  const Eigen::Vector2f uv = K.project(p_model_cam);
+  const int u = static_cast<int>(std::lround(uv.x()));
+  const int w = static_cast<int>(std::lround(uv.y()));
+  if (u < 0 || w < 0 || u >= model.width() || w >= model.height()) return false;
+  const Eigen::Vector3f& v_model = model.vertices.at(u, w);
+  const Eigen::Vector3f& n_model = model.normals.at(u, w);
+  if (!is_valid(v_model) || !is_valid(n_model)) return false;
+  if ((v_model - v).squaredNorm() > th.max_distance_sq) return false;
+  if ((R * n_cam).dot(n_model) < th.min_normal_cos) return false;
+  row.a.head<3>() = v.cross(n_model);
+  row.a.tail<3>() = n_model;
+  row.r = n_model.dot(v_model - v);
+  return true;
+}
+
+}  // namespace sf::pipe

@@ -1,0 +1,72 @@
+#pragma once
+// The float reference KinectFusion pipeline: one call per depth frame.
+//   preprocess -> pyramid -> vertex/normal maps -> track (ICP vs model) -> integrate -> raycast
+// All buffers are sized in init(); process() never allocates.
+#include <cstddef>
+#include <string>
+
+#include "pipeline/config.hpp"
+#include "pipeline/icp.hpp"
+#include "pipeline/maps.hpp"
+#include "pipeline/mesh.hpp"
+#include "pipeline/preprocess.hpp"
+#include "pipeline/pyramid.hpp"
+#include "pipeline/types/image.hpp"
+#include "pipeline/types/intrinsics.hpp"
+#include "pipeline/types/pose.hpp"
+#include "pipeline/volume.hpp"
+
+namespace sf::pipe {
+
+struct StageTimes {
+  double preprocess_ms = 0;  // crop, reduce, filter, pyramid, vertex/normal maps
+  double track_ms = 0;
+  double integrate_ms = 0;
+  double raycast_ms = 0;
+  double total_ms = 0;
+};
+
+struct FrameResult {
+  TrackResult track;          // state ok on the first frame, which defines the world
+  bool integrated = false;
+  StageTimes times;
+};
+
+class Pipeline {
+ public:
+  // input: intrinsics and size of the frames process() will get. False, with a one-line
+  // reason in *error, for sizes that do not fit the config.
+  bool init(const PipelineConfig& config, const Intrinsics& input, std::string* error);
+  // Empties the model and starts again at the identity pose, without reallocating.
+  void reset();
+
+  FrameResult process(DepthView depth_mm);
+
+  // World = the first camera's frame.
+  Pose T_world_from_cam() const { return T_world_from_volume_ * T_volume_from_cam_; }
+  const Pose& T_world_from_volume() const { return T_world_from_volume_; }
+  // The mesh of the model's zero level set, in world coordinates. Allocates: call on STOP.
+  void extract_mesh(Mesh& out) const;
+
+  const TsdfVolume& volume() const { return volume_; }
+  const PipelineConfig& config() const { return config_; }
+  const Intrinsics& compute_intrinsics() const { return K_compute_; }
+  const SurfaceMaps& model_maps() const { return model_.levels[0]; }
+  std::size_t memory_bytes() const;
+  std::size_t frames_integrated() const { return frames_integrated_; }
+
+ private:
+  PipelineConfig config_;
+  Intrinsics K_compute_;
+  Preprocessor preprocessor_;
+  DepthPyramid depth_pyramid_;
+  MapPyramid live_;
+  MapPyramid model_;
+  TsdfVolume volume_;
+  Pose T_world_from_volume_ = Pose::Identity();
+  Pose T_volume_from_cam_ = Pose::Identity();
+  Pose T_volume_from_model_cam_ = Pose::Identity();  // where model_ was raycast from
+  std::size_t frames_integrated_ = 0;
+};
+
+}  // namespace sf::pipe

@@ -1,0 +1,117 @@
+#include "pipeline/pipeline.hpp"
+
+#include <chrono>
+
+#include "pipeline/integrate.hpp"
+#include "pipeline/marching_cubes.hpp"
+#include "pipeline/raycast.hpp"
+
+namespace sf::pipe {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_between(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+}  // namespace
+
+bool Pipeline::init(const PipelineConfig& config, const Intrinsics& input, std::string* error) {
+  config_ = config;
+  if (!input.valid()) {
+    if (error) *error = "intrinsics are not valid (fx, fy and the image size must be positive)";
+    return false;
+  }
+  if (input.width % config.compute_width != 0 || input.height % config.compute_height != 0) {
+    if (error)
+      *error = "compute resolution " + std::to_string(config.compute_width) + "x" +
+               std::to_string(config.compute_height) + " does not divide the input " + std::to_string(input.width) +
+               "x" + std::to_string(input.height);
+    return false;
+  }
+  if (!preprocessor_.init(config.preprocess, input.width, input.height, config.compute_width,
+                          config.compute_height, error))
+    return false;
+  K_compute_ = input.scaled(static_cast<float>(config.compute_width) / static_cast<float>(input.width));
+  K_compute_.width = config.compute_width;
+  K_compute_.height = config.compute_height;
+  if (!depth_pyramid_.init(config.compute_width, config.compute_height, error)) return false;
+  live_.init(config.compute_width, config.compute_height);
+  model_.init(config.compute_width, config.compute_height);
+  volume_.init(config.volume);
+  reset();
+  return true;
+}
+
+void Pipeline::reset() {
+  volume_.reset();
+  T_volume_from_cam_ = Pose::Identity();
+  T_volume_from_cam_.translation() = config_.volume.first_camera_at.cwiseProduct(config_.volume.size_m).cast<double>();
+  T_world_from_volume_ = T_volume_from_cam_.inverse();
+  T_volume_from_model_cam_ = T_volume_from_cam_;
+  frames_integrated_ = 0;
+}
+
+FrameResult Pipeline::process(DepthView depth_mm) {
+  FrameResult result;
+  const auto t0 = Clock::now();
+  if (!preprocessor_.run(depth_mm)) {
+    result.track.reason = "frame size does not match init()";
+    return result;
+  }
+  (void)build_pyramid(preprocessor_.filtered_m().view(), config_.preprocess.bilateral_sigma_depth_m, depth_pyramid_);
+  for (int level = 0; level < MapPyramid::kLevels; ++level) {
+    SurfaceMaps& maps = live_.levels[level];
+    compute_vertex_map(depth_pyramid_.levels[level].view(), level_intrinsics(K_compute_, level), maps.vertices.view());
+    compute_normal_map(maps.vertices.view(), maps.normals.view());
+  }
+  const auto t1 = Clock::now();
+
+  if (frames_integrated_ == 0) {
+    result.track.state = TrackingState::ok;  // the first frame defines the world
+    result.track.T_volume_from_cam = T_volume_from_cam_;
+    result.track.reason = "first frame";
+  } else {
+    result.track = track(live_, model_, K_compute_, T_volume_from_model_cam_, T_volume_from_cam_, config_.icp);
+    if (result.track.state == TrackingState::ok) T_volume_from_cam_ = result.track.T_volume_from_cam;
+  }
+  const auto t2 = Clock::now();
+
+  // While lost, the model stays as it was, and the next frame is tracked against it again.
+  auto t3 = t2;
+  auto t4 = t2;
+  if (result.track.state == TrackingState::ok) {
+    integrate(volume_, preprocessor_.depth_m().view(), K_compute_, T_volume_from_cam_);
+    ++frames_integrated_;
+    result.integrated = true;
+    t3 = Clock::now();
+    raycast(volume_, K_compute_, T_volume_from_cam_, config_.preprocess.min_depth_m, config_.preprocess.max_depth_m,
+            config_.raycast, model_.levels[0]);
+    for (int level = 1; level < MapPyramid::kLevels; ++level) downsample_maps(model_.levels[level - 1], model_.levels[level]);
+    T_volume_from_model_cam_ = T_volume_from_cam_;
+    t4 = Clock::now();
+  }
+  result.times.preprocess_ms = ms_between(t0, t1);
+  result.times.track_ms = ms_between(t1, t2);
+  result.times.integrate_ms = ms_between(t2, t3);
+  result.times.raycast_ms = ms_between(t3, t4);
+  result.times.total_ms = ms_between(t0, t4);
+  return result;
+}
+
+void Pipeline::extract_mesh(Mesh& out) const {
+  pipe::extract_mesh(volume_, out);
+  const Eigen::Matrix3f R = T_world_from_volume_.linear().cast<float>();
+  const Eigen::Vector3f t = T_world_from_volume_.translation().cast<float>();
+  for (auto& v : out.vertices) v = R * v + t;
+  for (auto& n : out.normals) n = R * n;
+}
+
+std::size_t Pipeline::memory_bytes() const {
+  std::size_t bytes = volume_.bytes() + preprocessor_.memory_bytes() + depth_pyramid_.memory_bytes();
+  for (const MapPyramid* maps : {&live_, &model_})
+    for (const auto& level : maps->levels) bytes += 2 * level.vertices.size() * sizeof(Eigen::Vector3f);
+  return bytes;
+}
+
+}  // namespace sf::pipe
