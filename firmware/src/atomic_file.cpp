@@ -5,6 +5,7 @@
 #include <cstring>
 #include <vector>
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace sf::fw {
@@ -20,6 +21,10 @@ bool write_file_atomic(const std::string& path, const char* what,
   temp.push_back('\0');
   const int fd = mkstemp(temp.data());
   if (fd < 0) return fail(errno);
+  // mkstemp makes the file 0600; a mesh is meant to be copied off by other users too.
+  const mode_t mask = umask(0);
+  umask(mask);
+  (void)fchmod(fd, 0666 & ~mask);
   std::FILE* file = fdopen(fd, "wb");
   if (!file) {
     const int err = errno;

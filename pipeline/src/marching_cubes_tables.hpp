@@ -11,8 +11,11 @@
 // counter-clockwise seen from outside (from the positive side) in a right-handed x, y, z frame.
 // Where a face is ambiguous (its two inside corners lie diagonally), the inside corners are
 // always kept apart. The rule depends only on the face's four signs, so two cubes that share
-// a face cut it the same way and the surface has no cracks. Every row is the fan of the closed
-// boundary loops that this rule gives on the cube's faces.
+// a face cut it the same way and the surface has no cracks. Each row triangulates the closed
+// loops that this rule draws on the cube's faces, never with a diagonal lying in a face (two
+// cubes could both draw it, and the edge would have four triangles). The edge table is the
+// standard one; the triangle rows follow from the rule above, so their triangles and winding
+// are not those of Bourke's printed table (whose winding is the opposite of this one).
 #include <cstdint>
 
 namespace sf::pipe::mc {

@@ -1,5 +1,6 @@
 #include "pipeline/pipeline.hpp"
 
+#include <algorithm>
 #include <chrono>
 
 #include "pipeline/integrate.hpp"
@@ -49,6 +50,8 @@ void Pipeline::reset() {
   T_volume_from_cam_.translation() = config_.volume.first_camera_at.cwiseProduct(config_.volume.size_m).cast<double>();
   T_world_from_volume_ = T_volume_from_cam_.inverse();
   T_volume_from_model_cam_ = T_volume_from_cam_;
+  velocity_ = Pose::Identity();
+  lost_streak_ = 0;
   frames_integrated_ = 0;
 }
 
@@ -72,8 +75,21 @@ FrameResult Pipeline::process(DepthView depth_mm) {
     result.track.T_volume_from_cam = T_volume_from_cam_;
     result.track.reason = "first frame";
   } else {
-    result.track = track(live_, model_, K_compute_, T_volume_from_model_cam_, T_volume_from_cam_, config_.icp);
-    if (result.track.state == TrackingState::ok) T_volume_from_cam_ = result.track.T_volume_from_cam;
+    // Constant-velocity guess while tracking holds; after a loss, the last good pose, with the
+    // allowed jump growing with every lost frame since the camera kept moving meanwhile.
+    const Pose guess = lost_streak_ == 0 ? T_volume_from_cam_ * velocity_ : T_volume_from_cam_;
+    IcpConfig icp = config_.icp;
+    icp.max_translation_per_frame_m *= static_cast<float>(1 + lost_streak_);
+    icp.max_rotation_per_frame_deg = std::min(180.0f, icp.max_rotation_per_frame_deg * static_cast<float>(1 + lost_streak_));
+    result.track = track(live_, model_, K_compute_, T_volume_from_model_cam_, guess, icp);
+    if (result.track.state == TrackingState::ok) {
+      velocity_ = lost_streak_ == 0 ? T_volume_from_cam_.inverse() * result.track.T_volume_from_cam : Pose::Identity();
+      T_volume_from_cam_ = result.track.T_volume_from_cam;
+      lost_streak_ = 0;
+    } else {
+      velocity_ = Pose::Identity();
+      ++lost_streak_;
+    }
   }
   const auto t2 = Clock::now();
 

@@ -317,7 +317,7 @@ INSTANTIATE_TEST_SUITE_P(Sequences, TumIntrinsicsByName,
                                            NamedIntrinsics{"rgbd_dataset_freiburg2_xyz", 520.9f, 521.0f, 325.1f, 249.7f},
                                            NamedIntrinsics{"FR3_office", 535.4f, 539.2f, 320.1f, 247.6f},
                                            NamedIntrinsics{"my_scan", 525.0f, 525.0f, 319.5f, 239.5f}),
-                         [](const ::testing::TestParamInfo<NamedIntrinsics>& info) { return std::string(info.param.dir_name); });
+                         [](const ::testing::TestParamInfo<NamedIntrinsics>& p) { return std::string(p.param.dir_name); });
 
 TEST_F(TumReplayTest, IntrinsicsFileOverridesTheName) {
   const fs::path dir = make("tum_fr1_override", 1);

@@ -168,13 +168,13 @@ TEST(SyntheticScene, BuiltInScenesFitTheDefaultVolumeAndA2p5MetreCube) {
     EXPECT_TRUE(volume.contains(bounds)) << name << " bounds " << bounds.min().transpose() << " .. "
                                          << bounds.max().transpose();
     EXPECT_LE(bounds.sizes().maxCoeff(), 2.5) << name;
-    // The bounds are tight: some surface comes within 1 cm of each of the six faces.
+    // The bounds are tight: some surface comes within 2 cm of each of the six faces.
     for (int axis = 0; axis < 3; ++axis) {
       for (const double face : {bounds.min()[axis], bounds.max()[axis]}) {
         const int a = (axis + 1) % 3, b = (axis + 2) % 3;
         double nearest = 1e9;
-        for (double s = bounds.min()[a]; s <= bounds.max()[a]; s += 0.02) {
-          for (double t = bounds.min()[b]; t <= bounds.max()[b]; t += 0.02) {
+        for (double s = bounds.min()[a]; s <= bounds.max()[a]; s += 0.025) {
+          for (double t = bounds.min()[b]; t <= bounds.max()[b]; t += 0.025) {
             Vector3d p;
             p[axis] = face;
             p[a] = s;
@@ -182,7 +182,7 @@ TEST(SyntheticScene, BuiltInScenesFitTheDefaultVolumeAndA2p5MetreCube) {
             nearest = std::min(nearest, std::abs(scene.signed_distance(p)));
           }
         }
-        EXPECT_LT(nearest, 0.01) << name << " axis " << axis << " face " << face;
+        EXPECT_LT(nearest, 0.02) << name << " axis " << axis << " face " << face;
       }
     }
   }

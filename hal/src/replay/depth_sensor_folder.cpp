@@ -24,7 +24,7 @@ struct Numbered {
 
 constexpr std::string_view kPrefix = "frame-";
 constexpr std::string_view kDepthSuffix = ".depth.png";
-constexpr std::size_t kMaxDigits = 9;  // keeps number / 30.0 exact and the number in range
+constexpr std::size_t kMaxDigits = 9;  // 7-Scenes uses 6; more would be a name, not a frame number
 
 // "frame-000042.depth.png" -> 42. Other names (colour images, poses, README) are not frames.
 bool parse_frame_name(std::string_view name, Numbered& out) {

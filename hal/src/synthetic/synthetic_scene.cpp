@@ -19,25 +19,40 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 double deg_to_rad(double deg) { return deg * std::numbers::pi / 180.0; }
 
-double sdf_box(const Vector3d& p, const Vector3d& half) {
-  const Vector3d q = p.cwiseAbs() - half;
-  return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
+// The per-pixel geometry works on this plain struct rather than Eigen: it is as fast when
+// optimised and many times faster in unoptimised (Debug, sanitizer) builds.
+struct V3 {
+  double x, y, z;
+};
+inline V3 operator+(V3 a, V3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+inline V3 operator-(V3 a, V3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+inline V3 operator*(double s, V3 a) { return {s * a.x, s * a.y, s * a.z}; }
+inline double dot(V3 a, V3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline V3 to_v3(const Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+inline Vector3d to_eigen(V3 v) { return {v.x, v.y, v.z}; }
+
+double sdf_box(V3 p, V3 half) {
+  const double qx = std::abs(p.x) - half.x, qy = std::abs(p.y) - half.y, qz = std::abs(p.z) - half.z;
+  const double ox = std::max(qx, 0.0), oy = std::max(qy, 0.0), oz = std::max(qz, 0.0);
+  return std::sqrt(ox * ox + oy * oy + oz * oz) + std::min(std::max(qx, std::max(qy, qz)), 0.0);
 }
 
-double sdf_cylinder(const Vector3d& p, double radius, double half_height) {
-  const double dr = std::hypot(p.x(), p.y()) - radius;
-  const double dz = std::abs(p.z()) - half_height;
-  return std::min(std::max(dr, dz), 0.0) + std::hypot(std::max(dr, 0.0), std::max(dz, 0.0));
+double sdf_cylinder(V3 p, double radius, double half_height) {
+  const double dr = std::sqrt(p.x * p.x + p.y * p.y) - radius;
+  const double dz = std::abs(p.z) - half_height;
+  const double odr = std::max(dr, 0.0), odz = std::max(dz, 0.0);
+  return std::min(std::max(dr, dz), 0.0) + std::sqrt(odr * odr + odz * odz);
 }
 
-double sdf_torus(const Vector3d& p, double major, double minor) {
-  return std::hypot(std::hypot(p.x(), p.y()) - major, p.z()) - minor;
+double sdf_torus(V3 p, double major, double minor) {
+  const double ring = std::sqrt(p.x * p.x + p.y * p.y) - major;
+  return std::sqrt(ring * ring + p.z * p.z) - minor;
 }
 
-double sdf_local(const SyntheticScene::Primitive& prim, const Vector3d& p) {
+double sdf_local(const SyntheticScene::Primitive& prim, V3 p) {
   switch (prim.kind) {
-    case SyntheticScene::Kind::box: return sdf_box(p, prim.size);
-    case SyntheticScene::Kind::sphere: return p.norm() - prim.size.x();
+    case SyntheticScene::Kind::box: return sdf_box(p, to_v3(prim.size));
+    case SyntheticScene::Kind::sphere: return std::sqrt(dot(p, p)) - prim.size.x();
     case SyntheticScene::Kind::cylinder: return sdf_cylinder(p, prim.size.x(), prim.size.y());
     case SyntheticScene::Kind::torus: return sdf_torus(p, prim.size.x(), prim.size.y());
   }
@@ -45,10 +60,10 @@ double sdf_local(const SyntheticScene::Primitive& prim, const Vector3d& p) {
 }
 
 // Entry and exit of the ray o + t d through the sphere |p| = radius; false if it misses.
-bool sphere_span(const Vector3d& o, const Vector3d& d, double radius, double& t_in, double& t_out) {
-  const double a = d.squaredNorm();
-  const double b = o.dot(d);
-  const double c = o.squaredNorm() - radius * radius;
+bool sphere_span(V3 o, V3 d, double radius, double& t_in, double& t_out) {
+  const double a = dot(d, d);
+  const double b = dot(o, d);
+  const double c = dot(o, o) - radius * radius;
   const double disc = b * b - a * c;
   if (disc < 0.0 || a <= 0.0) return false;
   const double root = std::sqrt(disc);
@@ -57,18 +72,18 @@ bool sphere_span(const Vector3d& o, const Vector3d& d, double radius, double& t_
   return true;
 }
 
-bool hit_box(const Vector3d& half, const Vector3d& o, const Vector3d& d, double t_max, double& t,
-             Vector3d& n) {
+bool hit_box(V3 half, V3 o, V3 d, double t_max, double& t, V3& n) {
+  const double oc[3] = {o.x, o.y, o.z}, dc[3] = {d.x, d.y, d.z}, hc[3] = {half.x, half.y, half.z};
   double t_near = -kInf;
   double t_far = kInf;
   int axis = -1;
   for (int i = 0; i < 3; ++i) {
-    if (d[i] == 0.0) {
-      if (std::abs(o[i]) > half[i]) return false;
+    if (dc[i] == 0.0) {
+      if (std::abs(oc[i]) > hc[i]) return false;
       continue;
     }
-    double t1 = (-half[i] - o[i]) / d[i];
-    double t2 = (half[i] - o[i]) / d[i];
+    double t1 = (-hc[i] - oc[i]) / dc[i];
+    double t2 = (hc[i] - oc[i]) / dc[i];
     if (t1 > t2) std::swap(t1, t2);
     if (t1 > t_near) {
       t_near = t1;
@@ -78,49 +93,47 @@ bool hit_box(const Vector3d& half, const Vector3d& o, const Vector3d& d, double 
   }
   if (axis < 0 || t_near > t_far || t_near <= kTMin || t_near > t_max) return false;
   t = t_near;
-  n = Vector3d::Zero();
-  n[axis] = d[axis] > 0.0 ? -1.0 : 1.0;
+  const double outward = dc[axis] > 0.0 ? -1.0 : 1.0;
+  n = {axis == 0 ? outward : 0.0, axis == 1 ? outward : 0.0, axis == 2 ? outward : 0.0};
   return true;
 }
 
-bool hit_sphere(double radius, const Vector3d& o, const Vector3d& d, double t_max, double& t,
-                Vector3d& n) {
+bool hit_sphere(double radius, V3 o, V3 d, double t_max, double& t, V3& n) {
   double t_in = 0.0, t_out = 0.0;
   if (!sphere_span(o, d, radius, t_in, t_out) || t_in <= kTMin || t_in > t_max) return false;
   t = t_in;
-  n = (o + t_in * d) / radius;
+  n = (1.0 / radius) * (o + t_in * d);
   return true;
 }
 
-bool hit_cylinder(double radius, double half_height, const Vector3d& o, const Vector3d& d,
-                  double t_max, double& t, Vector3d& n) {
+bool hit_cylinder(double radius, double half_height, V3 o, V3 d, double t_max, double& t, V3& n) {
   bool found = false;
   double best = t_max;
   // Side wall: the entering root of the infinite cylinder, kept if it lies between the caps.
-  const double a = d.x() * d.x() + d.y() * d.y();
+  const double a = d.x * d.x + d.y * d.y;
   if (a > 0.0) {
-    const double b = o.x() * d.x() + o.y() * d.y();
-    const double c = o.x() * o.x() + o.y() * o.y() - radius * radius;
+    const double b = o.x * d.x + o.y * d.y;
+    const double c = o.x * o.x + o.y * o.y - radius * radius;
     const double disc = b * b - a * c;
     if (disc >= 0.0) {
       const double ts = (-b - std::sqrt(disc)) / a;
-      const double z = o.z() + ts * d.z();
+      const double z = o.z + ts * d.z;
       if (ts > kTMin && ts <= best && std::abs(z) <= half_height) {
         best = ts;
-        n = Vector3d(o.x() + ts * d.x(), o.y() + ts * d.y(), 0.0) / radius;
+        n = {(o.x + ts * d.x) / radius, (o.y + ts * d.y) / radius, 0.0};
         found = true;
       }
     }
   }
   // The cap the ray enters through.
-  if (d.z() != 0.0) {
-    const double cap_z = d.z() < 0.0 ? half_height : -half_height;
-    const double tc = (cap_z - o.z()) / d.z();
-    const double x = o.x() + tc * d.x();
-    const double y = o.y() + tc * d.y();
+  if (d.z != 0.0) {
+    const double cap_z = d.z < 0.0 ? half_height : -half_height;
+    const double tc = (cap_z - o.z) / d.z;
+    const double x = o.x + tc * d.x;
+    const double y = o.y + tc * d.y;
     if (tc > kTMin && tc <= best && x * x + y * y <= radius * radius) {
       best = tc;
-      n = Vector3d(0.0, 0.0, d.z() < 0.0 ? 1.0 : -1.0);
+      n = {0.0, 0.0, d.z < 0.0 ? 1.0 : -1.0};
       found = true;
     }
   }
@@ -130,22 +143,21 @@ bool hit_cylinder(double radius, double half_height, const Vector3d& o, const Ve
 
 // The torus has no cheap closed-form hit (a quartic), so sphere-trace its exact SDF inside the
 // bounding sphere. Steps never overshoot, so the hit is at most kTraceEpsilon outside.
-bool hit_torus(double major, double minor, const Vector3d& o, const Vector3d& d, double t_max,
-               double& t, Vector3d& n) {
+bool hit_torus(double major, double minor, V3 o, V3 d, double t_max, double& t, V3& n) {
   double t_in = 0.0, t_out = 0.0;
   if (!sphere_span(o, d, major + minor, t_in, t_out)) return false;
   t_out = std::min(t_out, t_max);
   double ts = std::max(t_in, kTMin);
-  const double inv_len = 1.0 / d.norm();
+  const double inv_len = 1.0 / std::sqrt(dot(d, d));
   for (int step = 0; step < kTraceMaxSteps && ts <= t_out; ++step) {
-    const Vector3d p = o + ts * d;
+    const V3 p = o + ts * d;
     const double s = sdf_torus(p, major, minor);
     if (s < kTraceEpsilon) {
-      const double ring = std::hypot(p.x(), p.y());
+      const double ring = std::sqrt(p.x * p.x + p.y * p.y);
       if (ring <= 0.0) return false;
-      const Vector3d on_ring(p.x() * major / ring, p.y() * major / ring, 0.0);
+      const V3 radial = p - V3{p.x * major / ring, p.y * major / ring, 0.0};
       t = ts;
-      n = (p - on_ring).normalized();
+      n = (1.0 / std::sqrt(dot(radial, radial))) * radial;
       return true;
     }
     ts += s * inv_len;
@@ -153,13 +165,12 @@ bool hit_torus(double major, double minor, const Vector3d& o, const Vector3d& d,
   return false;
 }
 
-bool hit_local(const SyntheticScene::Primitive& prim, const Vector3d& o, const Vector3d& d,
-               double t_max, double& t, Vector3d& n) {
-  switch (prim.kind) {
-    case SyntheticScene::Kind::box: return hit_box(prim.size, o, d, t_max, t, n);
-    case SyntheticScene::Kind::sphere: return hit_sphere(prim.size.x(), o, d, t_max, t, n);
-    case SyntheticScene::Kind::cylinder: return hit_cylinder(prim.size.x(), prim.size.y(), o, d, t_max, t, n);
-    case SyntheticScene::Kind::torus: return hit_torus(prim.size.x(), prim.size.y(), o, d, t_max, t, n);
+bool hit_local(SyntheticScene::Kind kind, V3 size, V3 o, V3 d, double t_max, double& t, V3& n) {
+  switch (kind) {
+    case SyntheticScene::Kind::box: return hit_box(size, o, d, t_max, t, n);
+    case SyntheticScene::Kind::sphere: return hit_sphere(size.x, o, d, t_max, t, n);
+    case SyntheticScene::Kind::cylinder: return hit_cylinder(size.x, size.y, o, d, t_max, t, n);
+    case SyntheticScene::Kind::torus: return hit_torus(size.x, size.y, o, d, t_max, t, n);
   }
   return false;
 }
@@ -364,7 +375,7 @@ Status SyntheticScene::add_torus(const pipe::Pose& T_world_from_torus, double ma
 double SyntheticScene::signed_distance(const Eigen::Vector3d& p_world) const {
   double best = kInf;
   for (const Primitive& prim : primitives_) {
-    best = std::min(best, sdf_local(prim, prim.T_local_from_world * p_world));
+    best = std::min(best, sdf_local(prim, to_v3(prim.T_local_from_world * p_world)));
   }
   return best;
 }
@@ -374,15 +385,15 @@ bool SyntheticScene::cast_ray(const Eigen::Vector3d& origin_world, const Eigen::
   bool found = false;
   double best = t_max;
   for (const Primitive& prim : primitives_) {
-    const Vector3d o = prim.T_local_from_world * origin_world;
-    const Vector3d d = prim.T_local_from_world.linear() * direction_world;
+    const V3 o = to_v3(prim.T_local_from_world * origin_world);
+    const V3 d = to_v3(prim.T_local_from_world.linear() * direction_world);
     double t = 0.0;
-    Vector3d n_local;
-    if (hit_local(prim, o, d, best, t, n_local)) {
+    V3 n_local{};
+    if (hit_local(prim.kind, to_v3(prim.size), o, d, best, t, n_local)) {
       best = t;
       found = true;
       hit.t = t;
-      hit.normal = prim.T_local_from_world.linear().transpose() * n_local;
+      hit.normal = prim.T_local_from_world.linear().transpose() * to_eigen(n_local);
     }
   }
   if (found && hit.normal.dot(direction_world) > 0.0) hit.normal = -hit.normal;
@@ -407,10 +418,12 @@ namespace {
 
 // One primitive seen from this frame's camera; filled on the stack per frame.
 struct FramePrimitive {
-  Eigen::Matrix3d R_local_from_cam;
-  Vector3d origin_local;
-  Vector3d centre_cam;
+  V3 R_rows[3];       // rows of R_local_from_cam
+  V3 origin_local;    // the camera centre in the primitive's frame
+  V3 centre_cam;      // bounding-sphere centre in the camera frame
   double bound_radius_sq;
+  V3 size;
+  SyntheticScene::Kind kind;
 };
 
 Status size_mismatch(const char* what, int width, int height, const pipe::Intrinsics& intrinsics) {
@@ -433,10 +446,13 @@ Status SyntheticScene::render_exact(const pipe::Pose& T_world_from_cam, const pi
   const Vector3d cam_world = T_world_from_cam.translation();
   for (std::size_t k = 0; k < count; ++k) {
     const Primitive& prim = primitives_[k];
-    frame_prims[k].R_local_from_cam = prim.T_local_from_world.linear() * R_world_from_cam;
-    frame_prims[k].origin_local = prim.T_local_from_world * cam_world;
-    frame_prims[k].centre_cam = R_world_from_cam.transpose() * (prim.centre_world - cam_world);
+    const Eigen::Matrix3d R = prim.T_local_from_world.linear() * R_world_from_cam;
+    for (int i = 0; i < 3; ++i) frame_prims[k].R_rows[i] = {R(i, 0), R(i, 1), R(i, 2)};
+    frame_prims[k].origin_local = to_v3(prim.T_local_from_world * cam_world);
+    frame_prims[k].centre_cam = to_v3(R_world_from_cam.transpose() * (prim.centre_world - cam_world));
     frame_prims[k].bound_radius_sq = prim.bound_radius * prim.bound_radius;
+    frame_prims[k].size = to_v3(prim.size);
+    frame_prims[k].kind = prim.kind;
   }
 
   const double fx = intrinsics.fx, fy = intrinsics.fy, cx = intrinsics.cx, cy = intrinsics.cy;
@@ -445,25 +461,25 @@ Status SyntheticScene::render_exact(const pipe::Pose& T_world_from_cam, const pi
     const double dir_y = (static_cast<double>(y) - cy) / fy;
     for (int x = 0; x < intrinsics.width; ++x) {
       // Direction with unit z, so the ray parameter t is the depth itself.
-      const Vector3d dir((static_cast<double>(x) - cx) / fx, dir_y, 1.0);
-      const double dir_sq = dir.squaredNorm();
+      const V3 dir{(static_cast<double>(x) - cx) / fx, dir_y, 1.0};
+      const double dir_sq = dot(dir, dir);
       double best = kInf;
       double cos_incidence = 0.0;
       for (std::size_t k = 0; k < count; ++k) {
         const FramePrimitive& fp = frame_prims[k];
         // Cheap reject against the bounding sphere, and against anything already nearer.
-        const double along = fp.centre_cam.dot(dir);
+        const double along = dot(fp.centre_cam, dir);
         const double t_centre = along / dir_sq;
-        const double off_axis_sq = fp.centre_cam.squaredNorm() - along * t_centre;
+        const double off_axis_sq = dot(fp.centre_cam, fp.centre_cam) - along * t_centre;
         if (off_axis_sq > fp.bound_radius_sq) continue;
         const double half_chord = std::sqrt((fp.bound_radius_sq - off_axis_sq) / dir_sq);
         if (t_centre + half_chord <= 0.0 || t_centre - half_chord >= best) continue;
-        const Vector3d dir_local = fp.R_local_from_cam * dir;
+        const V3 dir_local{dot(fp.R_rows[0], dir), dot(fp.R_rows[1], dir), dot(fp.R_rows[2], dir)};
         double t = 0.0;
-        Vector3d n_local;
-        if (hit_local(primitives_[k], fp.origin_local, dir_local, best, t, n_local)) {
+        V3 n_local{};
+        if (hit_local(fp.kind, fp.size, fp.origin_local, dir_local, best, t, n_local)) {
           best = t;
-          cos_incidence = std::abs(n_local.dot(dir_local)) / std::sqrt(dir_sq);
+          cos_incidence = std::abs(dot(n_local, dir_local)) / std::sqrt(dir_sq);
         }
       }
       row[x] = best < kInf ? SurfaceSample{static_cast<float>(best), static_cast<float>(cos_incidence)}

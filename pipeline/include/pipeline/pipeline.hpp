@@ -66,6 +66,8 @@ class Pipeline {
   Pose T_world_from_volume_ = Pose::Identity();
   Pose T_volume_from_cam_ = Pose::Identity();
   Pose T_volume_from_model_cam_ = Pose::Identity();  // where model_ was raycast from
+  Pose velocity_ = Pose::Identity();  // last frame's motion, cam_prev_from_cam
+  int lost_streak_ = 0;               // frames lost in a row
   std::size_t frames_integrated_ = 0;
 };
 

@@ -1,0 +1,90 @@
+#include <gtest/gtest.h>
+
+#include "firmware/config.hpp"
+
+namespace sf::fw {
+namespace {
+
+bool same(const pipe::PipelineConfig& a, const pipe::PipelineConfig& b) {
+  const auto& p = a.preprocess;
+  const auto& q = b.preprocess;
+  return a.compute_width == b.compute_width && a.compute_height == b.compute_height &&
+         p.min_depth_m == q.min_depth_m && p.max_depth_m == q.max_depth_m && p.roi_left == q.roi_left &&
+         p.roi_top == q.roi_top && p.roi_right == q.roi_right && p.roi_bottom == q.roi_bottom &&
+         p.morph_close_radius == q.morph_close_radius && p.erode_radius == q.erode_radius &&
+         p.bilateral_radius == q.bilateral_radius && p.bilateral_sigma_space_px == q.bilateral_sigma_space_px &&
+         p.bilateral_sigma_depth_m == q.bilateral_sigma_depth_m &&
+         a.icp.iterations_coarse_to_fine == b.icp.iterations_coarse_to_fine &&
+         a.icp.distance_threshold_m == b.icp.distance_threshold_m &&
+         a.icp.angle_threshold_deg == b.icp.angle_threshold_deg && a.icp.max_residual_m == b.icp.max_residual_m &&
+         a.icp.min_inlier_fraction == b.icp.min_inlier_fraction &&
+         a.icp.max_translation_per_frame_m == b.icp.max_translation_per_frame_m &&
+         a.icp.max_rotation_per_frame_deg == b.icp.max_rotation_per_frame_deg &&
+         a.volume.resolution == b.volume.resolution && a.volume.size_m == b.volume.size_m &&
+         a.volume.truncation_m == b.volume.truncation_m && a.volume.max_weight == b.volume.max_weight &&
+         a.volume.first_camera_at == b.volume.first_camera_at &&
+         a.raycast.step_fraction_of_truncation == b.raycast.step_fraction_of_truncation;
+}
+
+TEST(Config, ShippedDefaultFileEqualsTheBuiltInDefaults) {
+  pipe::PipelineConfig loaded;
+  loaded.volume.resolution = {1, 2, 3};  // every key must be set by the file
+  loaded.icp.iterations_coarse_to_fine = {0, 0, 0};
+  std::string error;
+  ASSERT_TRUE(load_config(std::string(SF_SOURCE_DIR) + "/config/default.toml", loaded, error)) << error;
+  EXPECT_TRUE(same(loaded, pipe::PipelineConfig{}));
+}
+
+TEST(Config, ReadsScalarsArraysAndSingleNumbersForVectors) {
+  pipe::PipelineConfig c;
+  std::string error;
+  ASSERT_TRUE(parse_config("[volume]\nresolution = 128\nsize_m = [2.0, 1.5, 1]\n[icp]\niterations = [1, 2, 3]\n"
+                           "[preprocess]\nmax_depth_m = 3\n",
+                           "t.toml", c, error))
+      << error;
+  EXPECT_EQ(c.volume.resolution, Eigen::Vector3i(128, 128, 128));
+  EXPECT_EQ(c.volume.size_m, Eigen::Vector3f(2.0f, 1.5f, 1.0f));
+  EXPECT_EQ(c.icp.iterations_coarse_to_fine, (std::array<int, 3>{1, 2, 3}));
+  EXPECT_FLOAT_EQ(c.preprocess.max_depth_m, 3.0f);
+  EXPECT_FLOAT_EQ(c.preprocess.min_depth_m, 0.3f);  // left out: keeps its default
+}
+
+struct BadCase {
+  const char* toml;
+  const char* message;
+};
+
+TEST(Config, BadInputGivesOneLineNamingTheFileAndKey) {
+  const BadCase cases[] = {
+      {"[icp]\nbogus = 1\n", "t.toml: unknown key 'icp.bogus'"},
+      {"[nonsense]\n", "t.toml: unknown key 'nonsense'"},
+      {"volume = 3\n", "t.toml: 'volume' must be a table"},
+      {"[volume]\nresolution = 5000\n", "t.toml: volume.resolution = 5000 is out of range [8, 1024]"},
+      {"[volume]\nresolution = 64.5\n", "t.toml: volume.resolution must be integers"},
+      {"[volume]\nmax_weight = 0\n", "t.toml: volume.max_weight = 0 is out of range [1, 255]"},
+      {"[icp]\nangle_threshold_deg = \"wide\"\n", "t.toml: icp.angle_threshold_deg must be a number"},
+      {"[icp]\niterations = [1, 2]\n", "t.toml: icp.iterations must be 3 integers"},
+      {"[preprocess]\nmin_depth_m = 2.0\nmax_depth_m = 1.0\n", "min_depth_m must be less than"},
+      {"[volume]\ntruncation_m = 0.001\n", "volume.truncation_m = 0.001 is smaller than one voxel"},
+      {"[icp\n", "t.toml:1:"},
+  };
+  for (const BadCase& c : cases) {
+    pipe::PipelineConfig config;
+    std::string error;
+    EXPECT_FALSE(parse_config(c.toml, "t.toml", config, error)) << c.toml;
+    EXPECT_NE(error.find(c.message), std::string::npos) << "got: " << error;
+    EXPECT_EQ(error.find('\n'), std::string::npos) << error;
+    EXPECT_TRUE(same(config, pipe::PipelineConfig{})) << "a failed load must not change the config";
+  }
+}
+
+TEST(Config, MissingFileIsNamed) {
+  pipe::PipelineConfig c;
+  std::string error;
+  EXPECT_FALSE(load_config("/no/such/scanforge.toml", c, error));
+  EXPECT_NE(error.find("/no/such/scanforge.toml"), std::string::npos);
+  EXPECT_NE(error.find("No such file"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace sf::fw
