@@ -53,10 +53,13 @@ ScanOutcome scan_synthetic(const std::string& uri, const pipe::PipelineConfig& c
   return out;
 }
 
-// 128^3 over the default 3 m keeps the run short; the criteria scale with the voxel.
+// The object-scanning volume (config/object.toml's shape): 3 m in front of the first camera.
+// 128^3 keeps the run short; the criteria scale with the voxel.
 pipe::PipelineConfig test_config() {
   pipe::PipelineConfig config;
   config.volume.resolution = {128, 128, 128};
+  config.volume.size_m = {3.0f, 3.0f, 3.0f};
+  config.volume.first_camera_at = {0.5f, 0.5f, -0.1f};
   config.volume.truncation_m = 0.06f;
   return config;
 }

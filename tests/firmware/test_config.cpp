@@ -1,3 +1,5 @@
+#include <filesystem>
+
 #include <gtest/gtest.h>
 
 #include "firmware/config.hpp"
@@ -84,6 +86,24 @@ TEST(Config, MissingFileIsNamed) {
   EXPECT_FALSE(load_config("/no/such/scanforge.toml", c, error));
   EXPECT_NE(error.find("/no/such/scanforge.toml"), std::string::npos);
   EXPECT_NE(error.find("No such file"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace sf::fw
+
+namespace sf::fw {
+namespace {
+
+TEST(Config, EveryShippedConfigLoads) {
+  int loaded = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(SF_SOURCE_DIR) + "/config")) {
+    if (entry.path().extension() != ".toml") continue;
+    pipe::PipelineConfig c;
+    std::string error;
+    EXPECT_TRUE(load_config(entry.path().string(), c, error)) << error;
+    ++loaded;
+  }
+  EXPECT_GE(loaded, 2);
 }
 
 }  // namespace

@@ -33,12 +33,15 @@ struct IcpConfig {
 
 struct VolumeConfig {
   Eigen::Vector3i resolution{256, 256, 256};
-  Eigen::Vector3f size_m{3.0f, 3.0f, 3.0f};
-  float truncation_m = 0.03f;     // TSDF band half-width
+  // Room scale by default: a hand-held sweep may turn the camera 90 degrees in any direction
+  // (TUM fr1/rpy does), and what it then sees must still be inside. config/object.toml has
+  // a 1.5 m object volume with 6 mm voxels.
+  Eigen::Vector3f size_m{8.0f, 8.0f, 8.0f};
+  float truncation_m = 0.08f;     // TSDF band half-width, about 2.5 voxels
   std::uint8_t max_weight = 64;   // running-average cap; keeps the model adaptable
-  // Where the first camera sits in the volume, as fractions of size_m: centred in x and y,
-  // behind the near face in z so that the volume lies in front of it.
-  Eigen::Vector3f first_camera_at{0.5f, 0.5f, -0.1f};
+  // Where the first camera sits in the volume, as fractions of size_m: at its centre, so the
+  // volume reaches 4 m (the depth limit) every way it may turn.
+  Eigen::Vector3f first_camera_at{0.5f, 0.5f, 0.5f};
 };
 
 struct RaycastConfig {
