@@ -7,7 +7,8 @@ set(test_defs SF_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SF_SHARED_DATA_DIR="${PROJEC
 
 # One test binary per layer: tests/<layer>/*.cpp. Discovery runs at test time so that the
 # aarch64 build lists its tests through the emulator.
-function(scanforge_tests layer lib)
+# kind: one label, "unit" or "slow"; sanitizer and qemu runs leave out "slow".
+function(scanforge_tests layer lib kind)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*.cpp)
   if(NOT sources)
     return()
@@ -18,7 +19,7 @@ function(scanforge_tests layer lib)
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${target} PRIVATE ${test_defs})
   gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 120
-                       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} PROPERTIES LABELS "${layer};${ARGN}")
+                       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} PROPERTIES LABELS ${kind})
 endfunction()
 
 scanforge_tests(fixedpoint sf_fixedpoint unit)
