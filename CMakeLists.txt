@@ -10,6 +10,7 @@ option(SCANFORGE_TESTS "Build the tests" ON)
 option(SCANFORGE_BENCHMARKS "Build the benchmarks" ON)
 option(SCANFORGE_SANITIZE "Build with ASan and UBSan" OFF)
 option(SCANFORGE_FORCE_SCALAR "Use the plain scalar kernels everywhere" OFF)
+option(SCANFORGE_FUZZ "Build the libFuzzer targets (clang only)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release)

@@ -40,3 +40,7 @@ if(SCANFORGE_BENCHMARKS)
     target_link_libraries(sf_bench PRIVATE sf_firmware benchmark::benchmark benchmark::benchmark_main)
   endif()
 endif()
+
+if(SCANFORGE_FUZZ)
+  add_subdirectory(fuzz)
+endif()

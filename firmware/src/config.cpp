@@ -30,6 +30,14 @@ class TableReader {
     out = static_cast<float>(*value);
   }
 
+  void boolean(std::string_view key, bool& out) {
+    const toml::node* node = take(key);
+    if (!node || !ok()) return;
+    const auto value = node->value<bool>();
+    if (!value || !node->is_boolean()) return fail_type(key, "true or false");
+    out = *value;
+  }
+
   template <typename Int>
   void integer(std::string_view key, Int& out, std::int64_t lo, std::int64_t hi) {
     const toml::node* node = take(key);
@@ -162,6 +170,7 @@ void read_all(const toml::table& root, const std::string& source, pipe::Pipeline
     r.real("angle_threshold_deg", i.angle_threshold_deg, 1.0, 90.0);
     r.real("max_residual_m", i.max_residual_m, 0.0001, 1.0);
     r.real("min_inlier_fraction", i.min_inlier_fraction, 0.0, 1.0);
+    r.boolean("weight_by_depth_noise", i.weight_by_depth_noise);
     r.real("max_translation_per_frame_m", i.max_translation_per_frame_m, 0.001, 10.0);
     r.real("max_rotation_per_frame_deg", i.max_rotation_per_frame_deg, 0.1, 180.0);
     r.reject_unknown_keys();

@@ -21,7 +21,8 @@ constexpr double kConvergedTranslation = 1e-6;  // metres
 struct NormalEquations {
   Eigen::Matrix<double, 6, 6> AtA = Eigen::Matrix<double, 6, 6>::Zero();
   Eigen::Matrix<double, 6, 1> Atb = Eigen::Matrix<double, 6, 1>::Zero();
-  double residual_sq = 0.0;
+  double residual_sq = 0.0;  // unweighted, in metres^2: what the LOST verdict judges
+  double weight_sum = 0.0;
   int inliers = 0;
   int valid = 0;
 };
@@ -40,8 +41,10 @@ NormalEquations accumulate(const SurfaceMaps& live, const SurfaceMaps& model, co
       if (is_valid(live.vertices.at(x, y))) ++eq.valid;
       if (!icp_row_at(live, model, K, R, t, R_model_inv, t_model_inv, th, x, y, row)) continue;
       const Eigen::Matrix<double, 6, 1> a = row.a.cast<double>();
-      eq.AtA.selfadjointView<Eigen::Upper>().rankUpdate(a);
-      eq.Atb += a * static_cast<double>(row.r);
+      const double w = row.weight;
+      eq.AtA.selfadjointView<Eigen::Upper>().rankUpdate(a, w);
+      eq.Atb += a * (w * static_cast<double>(row.r));
+      eq.weight_sum += w;
       eq.residual_sq += static_cast<double>(row.r) * static_cast<double>(row.r);
       ++eq.inliers;
     }
@@ -71,6 +74,7 @@ TrackResult track(const MapPyramid& frame, const MapPyramid& model, const Intrin
   IcpThresholds th;
   th.max_distance_sq = config.distance_threshold_m * config.distance_threshold_m;
   th.min_normal_cos = static_cast<float>(std::cos(config.angle_threshold_deg * kPi / 180.0));
+  th.weight_by_depth = config.weight_by_depth_noise;
   const Pose T_model_cam_from_volume = T_volume_from_model_cam.inverse();
 
   TrackResult result;
@@ -87,7 +91,7 @@ TrackResult track(const MapPyramid& frame, const MapPyramid& model, const Intrin
         return result;
       }
       const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(last.AtA, Eigen::EigenvaluesOnly);
-      if (eig.eigenvalues()(0) < kMinEigenPerInlier * last.inliers) {
+      if (eig.eigenvalues()(0) < kMinEigenPerInlier * last.weight_sum) {
         result.reason = "geometry does not constrain the pose";
         return result;
       }

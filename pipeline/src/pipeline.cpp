@@ -23,19 +23,14 @@ bool Pipeline::init(const PipelineConfig& config, const Intrinsics& input, std::
     if (error) *error = "intrinsics are not valid (fx, fy and the image size must be positive)";
     return false;
   }
-  if (input.width % config.compute_width != 0 || input.height % config.compute_height != 0) {
-    if (error)
-      *error = "compute resolution " + std::to_string(config.compute_width) + "x" +
-               std::to_string(config.compute_height) + " does not divide the input " + std::to_string(input.width) +
-               "x" + std::to_string(input.height);
-    return false;
-  }
   if (!preprocessor_.init(config.preprocess, input.width, input.height, config.compute_width,
                           config.compute_height, error))
     return false;
-  K_compute_ = input.scaled(static_cast<float>(config.compute_width) / static_cast<float>(input.width));
-  K_compute_.width = config.compute_width;
-  K_compute_.height = config.compute_height;
+  // Block averaging by integer factors, each axis on its own; pixel centres stay aligned.
+  const float sx = static_cast<float>(config.compute_width) / static_cast<float>(input.width);
+  const float sy = static_cast<float>(config.compute_height) / static_cast<float>(input.height);
+  K_compute_ = {input.fx * sx, input.fy * sy, input.cx * sx + 0.5f * (sx - 1.0f), input.cy * sy + 0.5f * (sy - 1.0f),
+                config.compute_width, config.compute_height};
   if (!depth_pyramid_.init(config.compute_width, config.compute_height, error)) return false;
   live_.init(config.compute_width, config.compute_height);
   model_.init(config.compute_width, config.compute_height);

@@ -39,9 +39,8 @@ void check_report(const std::string& path, int frames) {
   EXPECT_EQ(report["kernels"].get<std::string>(), "float-ref");
 }
 
-// The target is 0.05 m; the float reference reaches 0.059 m (README), so this gate
-// holds the line at 0.07 m until tracking improves. Every frame must stay tracked.
-TEST(TumScan, Fr1RpyAll360FramesTrackedWithin7cmAte) {
+// The acceptance run: every frame tracked, ATE within 5 cm (README records the figure).
+TEST(TumScan, Fr1RpyAll360FramesTrackedWithin5cmAte) {
   const fs::path seq = fs::path(SF_SHARED_DATA_DIR) / "tum_fr1_rpy";
   if (!fs::exists(seq / "depth.txt")) GTEST_SKIP() << "no shared TUM data at " << seq;
   TempDir dir;
@@ -53,15 +52,15 @@ TEST(TumScan, Fr1RpyAll360FramesTrackedWithin7cmAte) {
   const double ate = ate_from_tool((seq / "groundtruth.txt").string(), dir / "t.txt", dir);
   std::printf("fr1/rpy ATE RMSE %.4f m\n", ate);
   EXPECT_GE(ate, 0.0);
-  EXPECT_LE(ate, 0.07);
+  EXPECT_LE(ate, 0.05);
   check_report(dir / "s.json", 360);
   std::ifstream in(dir / "s.json");
   EXPECT_EQ(nlohmann::json::parse(in)["tracked"].get<int>(), 360);
   EXPECT_GT(fs::file_size(dir / "m.ply"), 10000u);
 }
 
-// The clip is the sequence's hardest 2.8 s (a 95 degree turn and back); measured 0.10 m.
-TEST(TumScan, ShippedClipTracksEveryFrameWithin12cmAte) {
+// The clip is the sequence's hardest 2.8 s (a 95 degree turn and back); README has the figure.
+TEST(TumScan, ShippedClipTracksEveryFrameWithin6cmAte) {
   const fs::path seq = fs::path(SF_SOURCE_DIR) / "data" / "tum_fr1_rpy_clip";
   TempDir dir;
   const auto r = run_scanforge("scan --source tum:" + seq.string() + " --trajectory " + (dir / "t.txt") +
@@ -71,7 +70,7 @@ TEST(TumScan, ShippedClipTracksEveryFrameWithin12cmAte) {
   const double ate = ate_from_tool((seq / "groundtruth.txt").string(), dir / "t.txt", dir);
   std::printf("clip ATE RMSE %.4f m\n", ate);
   EXPECT_GE(ate, 0.0);
-  EXPECT_LE(ate, 0.12);
+  EXPECT_LE(ate, 0.06);
   check_report(dir / "s.json", 85);
   std::ifstream in(dir / "s.json");
   EXPECT_EQ(nlohmann::json::parse(in)["tracked"].get<int>(), 85);

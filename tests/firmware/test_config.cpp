@@ -20,6 +20,7 @@ bool same(const pipe::PipelineConfig& a, const pipe::PipelineConfig& b) {
          a.icp.distance_threshold_m == b.icp.distance_threshold_m &&
          a.icp.angle_threshold_deg == b.icp.angle_threshold_deg && a.icp.max_residual_m == b.icp.max_residual_m &&
          a.icp.min_inlier_fraction == b.icp.min_inlier_fraction &&
+         a.icp.weight_by_depth_noise == b.icp.weight_by_depth_noise &&
          a.icp.max_translation_per_frame_m == b.icp.max_translation_per_frame_m &&
          a.icp.max_rotation_per_frame_deg == b.icp.max_rotation_per_frame_deg &&
          a.volume.resolution == b.volume.resolution && a.volume.size_m == b.volume.size_m &&
@@ -66,6 +67,7 @@ TEST(Config, BadInputGivesOneLineNamingTheFileAndKey) {
       {"[volume]\nmax_weight = 0\n", "t.toml: volume.max_weight = 0 is out of range [1, 255]"},
       {"[icp]\nangle_threshold_deg = \"wide\"\n", "t.toml: icp.angle_threshold_deg must be a number"},
       {"[icp]\niterations = [1, 2]\n", "t.toml: icp.iterations must be 3 integers"},
+      {"[icp]\nweight_by_depth_noise = 1\n", "t.toml: icp.weight_by_depth_noise must be true or false"},
       {"[preprocess]\nmin_depth_m = 2.0\nmax_depth_m = 1.0\n", "min_depth_m must be less than"},
       {"[volume]\ntruncation_m = 0.001\n", "volume.truncation_m = 0.001 is smaller than one voxel"},
       {"[icp\n", "t.toml:1:"},

@@ -27,6 +27,7 @@ struct IcpConfig {
   float angle_threshold_deg = 20.0f;   // and so are those whose normals differ more
   float max_residual_m = 0.03f;        // tracking is LOST above this point-to-plane RMS (finest level)
   float min_inlier_fraction = 0.10f;   // or below this share of valid compute pixels
+  bool weight_by_depth_noise = true;   // weigh each point by 1/sigma_z^2 of its depth
   float max_translation_per_frame_m = 0.15f;  // or when the frame moved farther than a hand can
   float max_rotation_per_frame_deg = 20.0f;
 };

@@ -14,6 +14,7 @@ namespace sf::pipe {
 struct IcpThresholds {
   float max_distance_sq = 0.0f;  // metres^2
   float min_normal_cos = 0.0f;
+  bool weight_by_depth = true;
 };
 
 // Row of the linearised system for x = (rotation rx ry rz, translation tx ty tz):
@@ -21,7 +22,17 @@ struct IcpThresholds {
 struct IcpRow {
   Eigen::Matrix<float, 6, 1> a;
   float r;
+  float weight;  // inverse variance of the live depth, relative to a sample at 1 m
 };
+
+// Kinect v1 axial noise grows with the square of depth (Nguyen et al. 2012); weighting each
+// row by the inverse variance keeps noisy far walls from outvoting near geometry.
+inline float depth_noise_weight(float z_m) {
+  constexpr float kSigmaAt1m = 0.0012f + 0.0019f * 0.36f;
+  const float dz = z_m - 0.4f;
+  const float sigma = 0.0012f + 0.0019f * dz * dz;
+  return (kSigmaAt1m * kSigmaAt1m) / (sigma * sigma);
+}
 
 // R, t: current estimate volume_from_cam. R_model_inv, t_model_inv: model_cam_from_volume.
 inline bool icp_row_at(const SurfaceMaps& live, const SurfaceMaps& model, const Intrinsics& K,
@@ -45,6 +56,7 @@ inline bool icp_row_at(const SurfaceMaps& live, const SurfaceMaps& model, const 
   row.a.head<3>() = v.cross(n_model);
   row.a.tail<3>() = n_model;
   row.r = n_model.dot(v_model - v);
+  row.weight = th.weight_by_depth ? depth_noise_weight(v_cam.z()) : 1.0f;
   return true;
 }
 

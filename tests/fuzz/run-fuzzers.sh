@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets with clang in build/fuzz, runs their seed corpora (ctest -L fuzz),
+# then fuzzes each target for SECONDS (default 20). New inputs and crash files go to a temporary
+# directory, never into the repository; it is kept, and its path printed, when anything crashed,
+# leaked, ran out of memory or hung. Exits non-zero in that case.
+#
+# Usage: tests/fuzz/run-fuzzers.sh [SECONDS] [TARGET...]     e.g. run-fuzzers.sh 60 png_depth
+#   SCANFORGE_JOBS   parallel build jobs (default 2)
+#   FUZZ_ARGS        extra libFuzzer flags for every target, e.g. "-fork=1 -ignore_crashes=1"
+# A crash reproduces with: build/fuzz/tests/fuzz/fuzz_<target> <crash file>
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+
+seconds=${1:-20}
+[[ $# -gt 0 ]] && shift
+all_targets=(config parse_double camera_intrinsics pose_4x4 tum_trajectory tum_depth_list png_depth synthetic_uri)
+targets=("${all_targets[@]}")
+[[ $# -gt 0 ]] && targets=("$@")
+jobs=${SCANFORGE_JOBS:-2}
+build=build/fuzz
+
+step() { printf '\n== %s\n' "$*"; }
+
+step "configure and build ($build, clang)"
+CC=clang CXX=clang++ cmake -S . -B "$build" -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Debug \
+  -DSCANFORGE_FUZZ=ON -DSCANFORGE_BENCHMARKS=OFF >/dev/null
+cmake --build "$build" -j "$jobs" --target sf_fuzz
+
+step "seed corpora (ctest -L fuzz)"
+ctest --test-dir "$build/tests/fuzz" -L fuzz --output-on-failure
+
+work=$(mktemp -d "${TMPDIR:-/tmp}/sf-fuzz-run.XXXXXX")
+keep=0
+trap '[[ $keep == 1 ]] || rm -rf "$work"' EXIT
+export TMPDIR="$work"  # the targets' scratch files, also those a crash leaves behind
+
+dict_for() {
+  case $1 in
+    parse_double | camera_intrinsics | pose_4x4 | tum_trajectory) echo tests/fuzz/dict/numbers.dict ;;
+    *) echo "tests/fuzz/dict/$1.dict" ;;
+  esac
+}
+
+failed=()
+for name in "${targets[@]}"; do
+  bin="$build/tests/fuzz/fuzz_$name"
+  seeds="tests/fuzz/corpus/$name"
+  [[ -x $bin && -d $seeds ]] || { echo "unknown target '$name' (known: ${all_targets[*]})" >&2; exit 2; }
+  step "fuzz_$name for ${seconds}s"
+  out="$work/$name"
+  mkdir -p "$out/corpus" "$out/findings"
+  args=(-max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1
+        -artifact_prefix="$out/findings/")
+  dict=$(dict_for "$name")
+  [[ -f $dict ]] && args+=(-dict="$dict")
+  # The first directory receives new inputs; the seeds are only read.
+  # shellcheck disable=SC2086
+  if ! "$bin" "${args[@]}" ${FUZZ_ARGS:-} "$out/corpus" "$seeds" >"$out/log" 2>&1; then
+    failed+=("$name")
+  fi
+  findings=$(find "$out/findings" -type f | wc -l)
+  [[ $findings -gt 0 && ! " ${failed[*]} " =~ " $name " ]] && failed+=("$name")
+  execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$out/log" | tail -1)
+  echo "fuzz_$name: ${execs:-?} runs, $(find "$out/corpus" -type f | wc -l) new inputs, $findings findings"
+  grep -m1 -E '^(==[0-9]+==ERROR|\*\*\* fuzz invariant|SUMMARY)' "$out/log" || true
+done
+
+if [[ ${#failed[@]} -gt 0 ]]; then
+  keep=1
+  step "FAILED: ${failed[*]}"
+  echo "logs and crash inputs kept in $work/<target>/{log,findings}"
+  exit 1
+fi
+step "no crashes in ${#targets[@]} targets"
