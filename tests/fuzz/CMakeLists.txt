@@ -9,7 +9,8 @@
 # - the TOML config: firmware/src/config.cpp alone, not sf_firmware, whose allocation counter
 #   replaces malloc under clang's ASan (it tests __SANITIZE_ADDRESS__, which clang 14 does not
 #   define) and then crashes at start-up. toml++ is compiled header-only into it, so its parser
-#   is instrumented too (the shared library that the appliance links is not).
+#   is instrumented too (the shared library that the appliance links is not), with toml++'s own
+#   assertions off (toml_asserts_off.hpp).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "SCANFORGE_FUZZ needs clang: configure with CC=clang CXX=clang++ "
                       "(tests/fuzz/run-fuzzers.sh does), not ${CMAKE_CXX_COMPILER_ID}")
@@ -61,6 +62,7 @@ add_library(sf_fuzz_config STATIC ${PROJECT_SOURCE_DIR}/firmware/src/config.cpp)
 target_include_directories(sf_fuzz_config PUBLIC ${PROJECT_SOURCE_DIR}/firmware/include
                            PRIVATE $<TARGET_PROPERTY:PkgConfig::TOMLPP,INTERFACE_INCLUDE_DIRECTORIES>)
 target_compile_definitions(sf_fuzz_config PRIVATE TOML_HEADER_ONLY=1)
+target_compile_options(sf_fuzz_config PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/toml_asserts_off.hpp)
 target_link_libraries(sf_fuzz_config PUBLIC sf_pipeline)
 target_compile_options(sf_fuzz_config PRIVATE ${sf_fuzz_compile})
 

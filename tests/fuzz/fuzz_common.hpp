@@ -27,9 +27,21 @@ inline void check(bool ok, std::string_view what, std::string_view detail = {}) 
   if (!ok) fail(what, detail);
 }
 
+// SF_FUZZ_SKIP=tag,tag,... turns off the checks with those tags, to fuzz past a known finding
+// while it is being fixed (see run-fuzzers.sh). Off by default: every check counts.
+inline bool skipped(std::string_view tag) {
+  static const std::string skip = [] {
+    const char* env = std::getenv("SF_FUZZ_SKIP");
+    return "," + std::string(env != nullptr ? env : "") + ",";
+  }();
+  return skip.find("," + std::string(tag) + ",") != std::string::npos;
+}
+
 // Every error is one line for the user (STYLE: "one clear line naming the file, field or value").
+// Tag "one-line".
 inline void check_one_line(std::string_view message, std::string_view what) {
   check(!message.empty(), what, "(empty message)");
+  if (skipped("one-line")) return;
   check(message.find_first_of("\n\r") == std::string_view::npos, what, message);
 }
 

@@ -2,6 +2,7 @@
 // - failure: the error is one line starting with the source name, and the config is untouched;
 // - success: no error, and the config written back out as TOML parses again to the same values
 //   (so a loaded config always passes its own range and consistency rules).
+#include <algorithm>
 #include <charconv>
 #include <cstddef>
 #include <cstdint>
@@ -96,6 +97,12 @@ bool same(const PipelineConfig& a, const PipelineConfig& b) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
+  // Tag "toml-non-ascii": toml++ 3.3 reaches __builtin_unreachable on some non-ASCII characters
+  // in keys (upstream marzer/tomlplusplus#295), which UBSan reports before any check here.
+  if (sf::fuzz::skipped("toml-non-ascii") &&
+      std::any_of(text.begin(), text.end(), [](char c) { return static_cast<unsigned char>(c) >= 0x80; })) {
+    return 0;
+  }
   const PipelineConfig defaults;
   PipelineConfig config;
   std::string error = "stale text that parse_config must clear";

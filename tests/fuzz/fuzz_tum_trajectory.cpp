@@ -1,27 +1,49 @@
 // Fuzzes sf::hal::replay::read_tum_trajectory (groundtruth.txt) on a scratch file. Invariants:
 // a success gives one pose per non-comment line, sorted by finite timestamps, each a proper
-// rotation and a finite translation; a failure is corrupt_data, one line naming the file.
+// rotation and a finite translation equal to the line's own (quaternion normalised here after
+// scaling by its largest component, so that no square overflows); a failure is corrupt_data,
+// one line naming the file.
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <string_view>
+#include <vector>
 
 #include "fuzz_common.hpp"
 #include "hal/replay/replay_files.hpp"
 
 namespace {
 
-// The lines the reader should turn into poses: split on '\n', not blank, not '#' comments.
-std::size_t content_lines(std::string_view text) {
-  std::size_t count = 0;
+using Line = std::array<double, 8>;  // timestamp tx ty tz qx qy qz qw
+
+// The lines the reader should turn into poses (split on '\n', not blank, not '#' comments), read
+// with the public parse_double; false if one does not hold 8 numbers.
+bool content_lines(std::string_view text, std::vector<Line>& out) {
+  constexpr std::string_view kSpace = " \t\r\v\f";
   while (!text.empty()) {
     const std::size_t newline = text.find('\n');
-    const std::string_view line = text.substr(0, newline);
-    const std::size_t first = line.find_first_not_of(" \t\r\v\f");
-    if (first != std::string_view::npos && line[first] != '#') ++count;
-    if (newline == std::string_view::npos) break;
-    text.remove_prefix(newline + 1);
+    std::string_view line = text.substr(0, newline);
+    text.remove_prefix(newline == std::string_view::npos ? text.size() : newline + 1);
+    const std::size_t first = line.find_first_not_of(kSpace);
+    if (first == std::string_view::npos || line[first] == '#') continue;
+    Line values{};
+    std::size_t n = 0;
+    for (std::size_t pos = first; pos < line.size();) {
+      const std::size_t end = std::min(line.find_first_of(kSpace, pos), line.size());
+      if (n == values.size() || !sf::hal::replay::parse_double(line.substr(pos, end - pos), values[n])) return false;
+      ++n;
+      pos = std::min(line.find_first_not_of(kSpace, end), line.size());
+    }
+    if (n != values.size()) return false;
+    out.push_back(values);
   }
-  return count;
+  return true;
+}
+
+Eigen::Matrix3d rotation_of(const Line& v) {
+  const double scale = std::max({std::abs(v[4]), std::abs(v[5]), std::abs(v[6]), std::abs(v[7])});
+  return Eigen::Quaterniond(v[7] / scale, v[4] / scale, v[5] / scale, v[6] / scale).normalized().toRotationMatrix();
 }
 
 }  // namespace
@@ -38,7 +60,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     return 0;
   }
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  sf::fuzz::check(poses.size() == content_lines(text), "trajectory pose count differs from its line count");
+  std::vector<Line> lines;
+  sf::fuzz::check(content_lines(text, lines), "trajectory accepted a line that is not 8 numbers");
+  sf::fuzz::check(poses.size() == lines.size(), "trajectory pose count differs from its line count");
+  std::stable_sort(lines.begin(), lines.end(), [](const Line& a, const Line& b) { return a[0] < b[0]; });
   for (std::size_t i = 0; i < poses.size(); ++i) {
     const replay::TimedPose& p = poses[i];
     sf::fuzz::check(std::isfinite(p.timestamp_s), "trajectory timestamp is not finite");
@@ -48,6 +73,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     sf::fuzz::check(std::isfinite(error) && error < 1e-9, "trajectory rotation is not orthonormal");
     sf::fuzz::check(R.determinant() > 0.5, "trajectory rotation is a reflection");
     sf::fuzz::check(p.T_world_from_cam.translation().allFinite(), "trajectory translation is not finite");
+    const Line& v = lines[i];
+    sf::fuzz::check(p.timestamp_s == v[0] && p.T_world_from_cam.translation() == Eigen::Vector3d(v[1], v[2], v[3]),
+                    "trajectory pose is not its line's timestamp and translation");
+    const double off = (R - rotation_of(v)).cwiseAbs().maxCoeff();
+    sf::fuzz::check(off < 1e-9, "trajectory rotation is not its line's quaternion");
   }
   return 0;
 }

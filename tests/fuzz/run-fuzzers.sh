@@ -7,6 +7,9 @@
 # Usage: tests/fuzz/run-fuzzers.sh [SECONDS] [TARGET...]     e.g. run-fuzzers.sh 60 png_depth
 #   SCANFORGE_JOBS   parallel build jobs (default 2)
 #   FUZZ_ARGS        extra libFuzzer flags for every target, e.g. "-fork=1 -ignore_crashes=1"
+#   SF_FUZZ_SKIP     checks to turn off while a known finding is being fixed, comma-separated:
+#                    one-line (multi-line error messages), toml-non-ascii (fuzz_config skips
+#                    non-ASCII input: toml++ 3.3's UB, marzer/tomlplusplus#295)
 # A crash reproduces with: build/fuzz/tests/fuzz/fuzz_<target> <crash file>
 set -euo pipefail
 cd "$(dirname "$0")/../.."
