@@ -44,3 +44,7 @@ endif()
 if(SCANFORGE_FUZZ)
   add_subdirectory(fuzz)
 endif()
+
+# ARCHITECTURE.md's layer rules, checked on the sources themselves.
+add_test(NAME Layers.IncludeRulesHold COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py)
+set_tests_properties(Layers.IncludeRulesHold PROPERTIES LABELS unit)
