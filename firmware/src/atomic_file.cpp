@@ -5,6 +5,7 @@
 #include <cstring>
 #include <vector>
 
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -22,9 +23,7 @@ bool write_file_atomic(const std::string& path, const char* what,
   const int fd = mkstemp(temp.data());
   if (fd < 0) return fail(errno);
   // mkstemp makes the file 0600; a mesh is meant to be copied off by other users too.
-  const mode_t mask = umask(0);
-  umask(mask);
-  (void)fchmod(fd, 0666 & ~mask);
+  (void)fchmod(fd, 0644);
   std::FILE* file = fdopen(fd, "wb");
   if (!file) {
     const int err = errno;
@@ -46,6 +45,15 @@ bool write_file_atomic(const std::string& path, const char* what,
   if (!ok) {
     unlink(temp.data());
     return fail(err);
+  }
+  // The rename lives in the directory: sync it too, or a power cut right after STOP may lose
+  // the new name.
+  const std::string::size_type slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+  const int dir_fd = open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (dir_fd >= 0) {
+    (void)fsync(dir_fd);
+    close(dir_fd);
   }
   return true;
 }

@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -192,10 +193,21 @@ void read_all(const toml::table& root, const std::string& source, pipe::Pipeline
   }
 }
 
+// The volume must fit a Raspberry-Pi-class board's memory with room to spare.
+constexpr double kMaxVolumeMiB = 1024.0;
+
 // Rules between keys, checked after each key is known to be in its own range.
 bool check_consistency(const pipe::PipelineConfig& c, const std::string& source, std::string& error) {
   if (c.preprocess.min_depth_m >= c.preprocess.max_depth_m) {
     error = source + ": preprocess.min_depth_m must be less than preprocess.max_depth_m";
+    return false;
+  }
+  const double volume_mib = c.volume.resolution.cast<double>().prod() * 3.0 / (1024.0 * 1024.0);
+  if (volume_mib > kMaxVolumeMiB) {
+    std::ostringstream text;
+    text << source << ": volume.resolution " << c.volume.resolution.x() << "x" << c.volume.resolution.y() << "x"
+         << c.volume.resolution.z() << " needs " << volume_mib << " MiB, over the " << kMaxVolumeMiB << " MiB limit";
+    error = text.str();
     return false;
   }
   const float voxel = (c.volume.size_m.cwiseQuotient(c.volume.resolution.cast<float>())).maxCoeff();
@@ -231,6 +243,11 @@ bool parse_config(const std::string& toml_text, const std::string& source_name, 
 }
 
 bool load_config(const std::string& path, pipe::PipelineConfig& config, std::string& error) {
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec)) {
+    error = "cannot read config " + path + ": not a regular file";
+    return false;
+  }
   std::ifstream file(path, std::ios::binary);
   if (!file) {
     error = "cannot read config " + path + ": " + std::strerror(errno);
@@ -238,6 +255,10 @@ bool load_config(const std::string& path, pipe::PipelineConfig& config, std::str
   }
   std::ostringstream text;
   text << file.rdbuf();
+  if (file.bad()) {
+    error = "cannot read config " + path + ": read error";
+    return false;
+  }
   return parse_config(text.str(), path, config, error);
 }
 

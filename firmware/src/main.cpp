@@ -1,5 +1,6 @@
 // scanforge: the board binary. Subcommands follow CONTRACTS.md.
 #include <iostream>
+#include <new>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -54,7 +55,12 @@ int main(int argc, char** argv) {
     std::cerr << "scanforge: " << e.what() << " (see scanforge --help)\n";
     return 2;
   }
-  if (app.got_subcommand("scan")) return sf::fw::run_scan(scan);
-  if (app.got_subcommand("devices")) return run_devices();
+  try {
+    if (app.got_subcommand("scan")) return sf::fw::run_scan(scan);
+    if (app.got_subcommand("devices")) return run_devices();
+  } catch (const std::bad_alloc&) {
+    std::cerr << "scanforge: out of memory (lower volume.resolution in the config)\n";
+    return 1;
+  }
   return 2;
 }

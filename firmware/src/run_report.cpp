@@ -32,8 +32,10 @@ void RunRecorder::record(const pipe::FrameResult& frame) {
   total_ms_.push_back(frame.times.total_ms);
   preprocess_ms_.push_back(frame.times.preprocess_ms);
   track_ms_.push_back(frame.times.track_ms);
-  integrate_ms_.push_back(frame.times.integrate_ms);
-  raycast_ms_.push_back(frame.times.raycast_ms);
+  if (frame.integrated) {  // a lost frame skips both; its zeros would pull the medians down
+    integrate_ms_.push_back(frame.times.integrate_ms);
+    raycast_ms_.push_back(frame.times.raycast_ms);
+  }
   if (frame.track.state == pipe::TrackingState::ok) ++tracked_;
 }
 

@@ -3,12 +3,17 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <cstdio>
+#include <algorithm>
+#include <cerrno>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <sstream>
 #include <vector>
+
+#include <unistd.h>
 
 #include "firmware/allocation_counter.hpp"
 #include "firmware/atomic_file.hpp"
@@ -45,6 +50,18 @@ bool write_trajectory(const std::string& path, const std::vector<TrajectoryLine>
   }, error);
 }
 
+// Fails fast, before any frame is scanned, where an output could not be written at the end.
+bool check_output_path(const std::string& path, const char* what, std::string& error) {
+  if (path.empty()) return true;
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  const std::string dir = parent.empty() ? "." : parent.string();
+  if (access(dir.c_str(), W_OK) != 0) {
+    error = std::string("cannot write ") + what + " " + path + ": " + std::strerror(errno);
+    return false;
+  }
+  return true;
+}
+
 std::string absolute(const std::string& path) {
   std::error_code ec;
   const auto p = std::filesystem::absolute(path, ec);
@@ -66,6 +83,15 @@ int run_scan(const ScanOptions& options) {
   std::string error;
   if (!options.config_path.empty() && !load_config(options.config_path, config, error)) return fail(error);
 
+  MeshFormat mesh_format{};
+  if (!options.mesh_path.empty()) {
+    if (hal::Status s = mesh_format_for_path(options.mesh_path, mesh_format); !s) return fail(s.message());
+  }
+  if (!check_output_path(options.mesh_path, "mesh", error) ||
+      !check_output_path(options.trajectory_path, "trajectory", error) ||
+      !check_output_path(options.stats_path, "run report", error))
+    return fail(error);
+
   const std::string uri = options.source.empty() ? kDefaultSource : options.source;
   std::unique_ptr<hal::DepthSensor> sensor;
   SourceOptions source_options;
@@ -80,17 +106,21 @@ int run_scan(const ScanOptions& options) {
   hal::DepthFrame slot;
   slot.allocate(sensor->mode());
   pipe::Pipeline pipeline;
-  if (!pipeline.init(config, K, &error)) return fail(uri + ": " + error);
+  if (!pipeline.init(config, K, &error))
+    return fail((options.config_path.empty() ? uri : options.config_path) + ": " + error);
   const auto& volume = pipeline.volume();
   std::printf("scanforge: %s %dx%d -> compute %dx%d, volume %dx%dx%d over %.2fx%.2fx%.2f m, %.1f MiB fixed at start-up\n",
               uri.c_str(), K.width, K.height, config.compute_width, config.compute_height, volume.resolution().x(),
               volume.resolution().y(), volume.resolution().z(), volume.config().size_m.x(), volume.config().size_m.y(),
               volume.config().size_m.z(), static_cast<double>(pipeline.memory_bytes()) / (1024.0 * 1024.0));
 
+  // Room for an hour at 30 fps up front; a longer run grows these outside the counted scope.
+  constexpr std::size_t kReservedFrames = 108000;
+  const std::size_t expected = options.frames > 0 ? std::min(options.frames, kReservedFrames) : kReservedFrames;
   RunRecorder recorder;
-  recorder.reserve(options.frames > 0 ? options.frames : 4096);
+  recorder.reserve(expected);
   std::vector<TrajectoryLine> trajectory;
-  trajectory.reserve(options.frames > 0 ? options.frames : 4096);
+  trajectory.reserve(expected);
   std::uint64_t allocations = 0;
   int exit_code = 0;
   const bool trace = std::getenv("SCANFORGE_TRACE") != nullptr;  // one line per frame on stderr
@@ -106,7 +136,9 @@ int run_scan(const ScanOptions& options) {
     }
     pipe::FrameResult result;
     {
-      AllocationScope scope;  // counts what the pipeline itself allocates per frame
+      // allocations_after_init counts what the pipeline thread's per-frame work allocates: all of
+      // process(). Reading the source is the capture thread's job on the board, and is not in it.
+      AllocationScope scope;
       result = pipeline.process(slot.depth_mm.view());
       allocations += scope.count();
     }

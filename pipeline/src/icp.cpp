@@ -111,7 +111,9 @@ TrackResult track(const MapPyramid& frame, const MapPyramid& model, const Intrin
   result.valid_pixels = last.valid;
   result.residual_rms_m = last.inliers > 0 ? static_cast<float>(std::sqrt(last.residual_sq / last.inliers)) : 0.0f;
 
-  const Pose motion = T_volume_from_cam_guess.inverse() * T;
+  // How far the camera moved since the last tracked frame, where the model was raycast from
+  // (not how far ICP moved from the guess, which a velocity guess would make meaningless).
+  const Pose motion = T_volume_from_model_cam.inverse() * T;
   const double rotation_deg = Eigen::AngleAxisd(motion.linear()).angle() * 180.0 / kPi;
   if (static_cast<float>(last.inliers) < config.min_inlier_fraction * static_cast<float>(last.valid) || last.inliers < 6) {
     result.reason = "too few inliers";

@@ -4,6 +4,7 @@
 #include <chrono>
 
 #include "pipeline/integrate.hpp"
+#include "pipeline/kernels/maps_shared.hpp"
 #include "pipeline/marching_cubes.hpp"
 #include "pipeline/raycast.hpp"
 
@@ -66,9 +67,19 @@ FrameResult Pipeline::process(DepthView depth_mm) {
   const auto t1 = Clock::now();
 
   if (frames_integrated_ == 0) {
-    result.track.state = TrackingState::ok;  // the first frame defines the world
+    // The first frame defines the world, but only one with depth to build on: sensors send
+    // blank frames while they warm up, and an empty model could never be tracked against.
+    const auto& vertices = live_.levels[0].vertices;
+    int valid = 0;
+    for (std::size_t i = 0; i < vertices.size(); ++i) valid += is_valid(vertices.data()[i]);
+    result.track.valid_pixels = valid;
     result.track.T_volume_from_cam = T_volume_from_cam_;
-    result.track.reason = "first frame";
+    if (static_cast<float>(valid) >= config_.icp.min_inlier_fraction * static_cast<float>(vertices.size())) {
+      result.track.state = TrackingState::ok;
+      result.track.reason = "first frame";
+    } else {
+      result.track.reason = "too little depth to start the model";
+    }
   } else {
     // Constant-velocity guess while tracking holds; after a loss, the last good pose, with the
     // allowed jump growing with every lost frame since the camera kept moving meanwhile.
@@ -89,6 +100,7 @@ FrameResult Pipeline::process(DepthView depth_mm) {
   const auto t2 = Clock::now();
 
   // While lost, the model stays as it was, and the next frame is tracked against it again.
+  // (Before the first integration there is no model yet: the next frame starts it.)
   auto t3 = t2;
   auto t4 = t2;
   if (result.track.state == TrackingState::ok) {

@@ -122,10 +122,16 @@ TEST(CliErrors, UnknownSourceSchemeAndBadIntrinsicsAreNamed) {
   expect_one_line_error(run_scanforge("scan --frames 0", dir), "--frames");
 }
 
-TEST(CliErrors, UnwritableMeshPathIsNamed) {
+TEST(CliErrors, UnwritableOutputsAreNamedBeforeAnyFrameIsScanned) {
   TempDir dir;
-  const auto r = run_scanforge("scan --frames 2 --mesh " + (dir / "missing-dir/m.ply"), dir);
+  auto r = run_scanforge("scan --mesh " + (dir / "missing-dir/m.ply"), dir);
   expect_one_line_error(r, "missing-dir/m.ply");
+  EXPECT_EQ(r.out, "") << "it scanned before finding out";
+  r = run_scanforge("scan --trajectory " + (dir / "missing-dir/t.txt"), dir);
+  expect_one_line_error(r, "missing-dir/t.txt");
+  r = run_scanforge("scan --mesh " + (dir / "m.xyz"), dir);
+  expect_one_line_error(r, ".xyz");
+  EXPECT_EQ(r.out, "");
 }
 
 }  // namespace

@@ -70,6 +70,7 @@ TEST(Config, BadInputGivesOneLineNamingTheFileAndKey) {
       {"[icp]\nweight_by_depth_noise = 1\n", "t.toml: icp.weight_by_depth_noise must be true or false"},
       {"[preprocess]\nmin_depth_m = 2.0\nmax_depth_m = 1.0\n", "min_depth_m must be less than"},
       {"[volume]\ntruncation_m = 0.001\n", "volume.truncation_m = 0.001 is smaller than one voxel"},
+      {"[volume]\nresolution = 1024\n", "t.toml: volume.resolution 1024x1024x1024 needs 3072 MiB, over the 1024 MiB limit"},
       {"[icp\n", "t.toml:1:"},
   };
   for (const BadCase& c : cases) {
@@ -80,6 +81,13 @@ TEST(Config, BadInputGivesOneLineNamingTheFileAndKey) {
     EXPECT_EQ(error.find('\n'), std::string::npos) << error;
     EXPECT_TRUE(same(config, pipe::PipelineConfig{})) << "a failed load must not change the config";
   }
+}
+
+TEST(Config, ADirectoryIsNotAConfig) {
+  pipe::PipelineConfig c;
+  std::string error;
+  EXPECT_FALSE(load_config(SF_SOURCE_DIR, c, error));
+  EXPECT_NE(error.find("not a regular file"), std::string::npos) << error;
 }
 
 TEST(Config, MissingFileIsNamed) {

@@ -5,6 +5,7 @@
 // - decode succeeds only for the header's own size, writes nothing outside the image (canaries
 //   around it in a 640x480 buffer, and the buffer's end is the image's last pixel, for ASan);
 // - every failure is corrupt_data, one line naming the file.
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <cstring>
@@ -60,6 +61,18 @@ bool repair_crcs(std::vector<std::uint8_t>& png) {
     pos = crc_at + 4;
   }
   return changed;
+}
+
+// The largest length any chunk header declares, including a last chunk cut short by the file's end.
+std::size_t largest_declared_chunk(const std::vector<std::uint8_t>& png) {
+  std::size_t largest = 0;
+  for (std::size_t pos = 8; png.size() >= pos + 8;) {
+    const std::size_t length = load_be32(&png[pos]);
+    largest = std::max(largest, length);
+    if (length > png.size() - pos - 8) break;
+    pos += 12 + length;
+  }
+  return largest;
 }
 
 void check_failure(const Status& s, const std::string& path, const char* what) {
@@ -135,6 +148,10 @@ struct Harness {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static Harness harness;  // the decoder is built once, as a replay source does at open()
   std::vector<std::uint8_t> bytes(data, data + size);
+  // Tag "png-chunk-size": libpng mallocs whatever length an ancillary chunk declares (1 GB for a
+  // 64-byte file), which libFuzzer's -malloc_limit_mb reports; this skips such files.
+  constexpr std::size_t kLargeChunkBytes = 8u << 20;
+  if (sf::fuzz::skipped("png-chunk-size") && largest_declared_chunk(bytes) > kLargeChunkBytes) return 0;
   harness.run(bytes);
   if (size >= 8 && std::memcmp(data, "\x89PNG\r\n\x1a\n", 8) == 0 && repair_crcs(bytes)) harness.run(bytes);
   return 0;

@@ -9,7 +9,8 @@
 #   FUZZ_ARGS        extra libFuzzer flags for every target, e.g. "-fork=1 -ignore_crashes=1"
 #   SF_FUZZ_SKIP     checks to turn off while a known finding is being fixed, comma-separated:
 #                    one-line (multi-line error messages), toml-non-ascii (fuzz_config skips
-#                    non-ASCII input: toml++ 3.3's UB, marzer/tomlplusplus#295)
+#                    non-ASCII input: toml++ 3.3's UB, marzer/tomlplusplus#295),
+#                    png-chunk-size (fuzz_png_depth skips files declaring a chunk over 8 MB)
 # A crash reproduces with: build/fuzz/tests/fuzz/fuzz_<target> <crash file>
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -52,7 +53,8 @@ for name in "${targets[@]}"; do
   step "fuzz_$name for ${seconds}s"
   out="$work/$name"
   mkdir -p "$out/corpus" "$out/findings"
-  args=(-max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1
+  # No input here needs 256 MB in one malloc: a larger one is reported as a finding.
+  args=(-max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=256 -print_final_stats=1
         -artifact_prefix="$out/findings/")
   dict=$(dict_for "$name")
   [[ -f $dict ]] && args+=(-dict="$dict")

@@ -45,9 +45,12 @@ inline bool icp_row_at(const SurfaceMaps& live, const SurfaceMaps& model, const 
   const Eigen::Vector3f p_model_cam = R_model_inv * v + t_model_inv;
   if (!(p_model_cam.z() > 0.0f)) return false;
   const Eigen::Vector2f uv = K.project(p_model_cam);
+  // Checked as floats first: a point near the camera plane projects far outside int range.
+  if (!(uv.x() > -0.5f && uv.y() > -0.5f && uv.x() < static_cast<float>(model.width()) - 0.5f &&
+        uv.y() < static_cast<float>(model.height()) - 0.5f))
+    return false;
   const int u = static_cast<int>(std::lround(uv.x()));
   const int w = static_cast<int>(std::lround(uv.y()));
-  if (u < 0 || w < 0 || u >= model.width() || w >= model.height()) return false;
   const Eigen::Vector3f& v_model = model.vertices.at(u, w);
   const Eigen::Vector3f& n_model = model.normals.at(u, w);
   if (!is_valid(v_model) || !is_valid(n_model)) return false;

@@ -20,9 +20,14 @@ inline void tsdf_update_at(ImageView<const float> depth_m, const Intrinsics& K, 
                            std::uint8_t& weight) {
   if (!(p_cam.z() > 0.0f)) return;
   const float inv_z = 1.0f / p_cam.z();
-  const int u = static_cast<int>(std::lround(p_cam.x() * K.fx * inv_z + K.cx));
-  const int v = static_cast<int>(std::lround(p_cam.y() * K.fy * inv_z + K.cy));
-  if (u < 0 || v < 0 || u >= depth_m.width || v >= depth_m.height) return;
+  const float uf = p_cam.x() * K.fx * inv_z + K.cx;
+  const float vf = p_cam.y() * K.fy * inv_z + K.cy;
+  // Checked as floats first: a voxel near the camera plane projects far outside int range.
+  if (!(uf > -0.5f && vf > -0.5f && uf < static_cast<float>(depth_m.width) - 0.5f &&
+        vf < static_cast<float>(depth_m.height) - 0.5f))
+    return;
+  const int u = static_cast<int>(std::lround(uf));
+  const int v = static_cast<int>(std::lround(vf));
   const float depth = depth_m.at(u, v);
   if (!(depth > 0.0f)) return;
   const float ray_scale = p_cam.norm() * inv_z;  // distance along the ray per metre of depth
