@@ -15,7 +15,13 @@ inline void note_allocation() {
 
 }  // namespace
 
-#if defined(__SANITIZE_ADDRESS__)
+// GCC says __SANITIZE_ADDRESS__; clang says __has_feature(address_sanitizer).
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SF_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(SF_ASAN)
 #define SF_HOOK_MALLOC 0
 #else
 #define SF_HOOK_MALLOC 1

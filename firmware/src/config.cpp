@@ -14,6 +14,25 @@
 namespace sf::fw {
 namespace {
 
+// Quotes user text in a one-line message: control characters become escapes.
+std::string printable(std::string_view text) {
+  std::string out;
+  for (const char c : text) {
+    const auto byte = static_cast<unsigned char>(c);
+    if (c == '\n') {
+      out += "\\n";
+    } else if (byte < 0x20 || byte == 0x7f) {
+      static const char kHex[] = "0123456789abcdef";
+      out += "\\x";
+      out += kHex[byte >> 4];
+      out += kHex[byte & 15];
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
 // Reads one table's keys against a fixed schema: unknown keys and bad values become errors.
 class TableReader {
  public:
@@ -83,7 +102,7 @@ class TableReader {
     if (!table_ || !ok()) return;
     for (const auto& [key, node] : *table_) {
       if (!known_.count(std::string(key.str())))
-        error_ = source_ + ": unknown key '" + section_ + "." + std::string(key.str()) + "'";
+        error_ = source_ + ": unknown key '" + section_ + "." + printable(key.str()) + "'";
       if (!ok()) return;
     }
   }
@@ -122,6 +141,50 @@ class TableReader {
   std::set<std::string> known_;
 };
 
+// Debian's toml++ 3.3.0 reaches __builtin_unreachable (undefined behaviour) on some non-ASCII
+// code points in bare keys and table headers (upstream issues #190, #295). Our schema has no
+// string values, so non-ASCII text is only legitimate inside comments and strings: anything
+// else is refused here, before toml++ sees it. Returns the 1-based line of the first offence.
+int first_non_ascii_outside_strings(std::string_view text) {
+  enum class State { normal, comment, basic, literal, multi_basic, multi_literal } state = State::normal;
+  int line = 1;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    const auto rest = text.substr(i);
+    if (c == '\n') {
+      ++line;
+      if (state == State::comment || state == State::basic || state == State::literal) state = State::normal;
+      continue;
+    }
+    switch (state) {
+      case State::normal:
+        if (static_cast<unsigned char>(c) >= 0x80) return line;
+        if (c == '#') state = State::comment;
+        else if (rest.starts_with("\"\"\"")) { state = State::multi_basic; i += 2; }
+        else if (rest.starts_with("'''")) { state = State::multi_literal; i += 2; }
+        else if (c == '"') state = State::basic;
+        else if (c == '\'') state = State::literal;
+        break;
+      case State::comment: break;
+      case State::basic:
+        if (c == '\\') ++i;  // an escape: the next character cannot end the string
+        else if (c == '"') state = State::normal;
+        break;
+      case State::literal:
+        if (c == '\'') state = State::normal;
+        break;
+      case State::multi_basic:
+        if (c == '\\') ++i;
+        else if (rest.starts_with("\"\"\"")) { state = State::normal; i += 2; }
+        break;
+      case State::multi_literal:
+        if (rest.starts_with("'''")) { state = State::normal; i += 2; }
+        break;
+    }
+  }
+  return 0;
+}
+
 const char* const kSections[] = {"compute", "preprocess", "icp", "volume", "raycast"};
 
 bool check_sections(const toml::table& root, const std::string& source, std::string& error) {
@@ -129,11 +192,11 @@ bool check_sections(const toml::table& root, const std::string& source, std::str
     bool known = false;
     for (const char* section : kSections) known = known || key.str() == section;
     if (!known) {
-      error = source + ": unknown key '" + std::string(key.str()) + "'";
+      error = source + ": unknown key '" + printable(key.str()) + "'";
       return false;
     }
     if (!node.is_table()) {
-      error = source + ": '" + std::string(key.str()) + "' must be a table ([" + std::string(key.str()) + "])";
+      error = source + ": '" + printable(key.str()) + "' must be a table ([" + printable(key.str()) + "])";
       return false;
     }
   }
@@ -226,12 +289,16 @@ bool check_consistency(const pipe::PipelineConfig& c, const std::string& source,
 bool parse_config(const std::string& toml_text, const std::string& source_name, pipe::PipelineConfig& config,
                   std::string& error) {
   error.clear();
+  if (const int line = first_non_ascii_outside_strings(toml_text); line > 0) {
+    error = source_name + ":" + std::to_string(line) + ": non-ASCII character outside a comment or string";
+    return false;
+  }
   toml::table root;
   try {
     root = toml::parse(toml_text, source_name);  // Debian's toml++ is built with exceptions
   } catch (const toml::parse_error& e) {
     error = source_name + ":" + std::to_string(e.source().begin.line) + ":" +
-            std::to_string(e.source().begin.column) + ": " + std::string(e.description());
+            std::to_string(e.source().begin.column) + ": " + printable(e.description());
     return false;
   }
   if (!check_sections(root, source_name, error)) return false;

@@ -118,3 +118,38 @@ TEST(Config, EveryShippedConfigLoads) {
 
 }  // namespace
 }  // namespace sf::fw
+
+namespace sf::fw {
+namespace {
+
+// Found by fuzz_config: each message must stay on one line, and non-ASCII bare keys must never
+// reach toml++ 3.3.0, which has undefined behaviour on some of them.
+TEST(Config, HostileInputStillGivesOneLineErrors) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"caf\xc3\xa9 = 1\n", "t.toml:1: non-ASCII character outside a comment or string"},
+      {"[icp]\n\"a\nb\" = 1\n", "t.toml:"},
+      {"[icp]\n\"a\\nb\" = 1\n", "unknown key 'icp.a\\nb'"},
+      {"x =i\n", "t.toml:1:"},
+  };
+  for (const auto& [toml, message] : cases) {
+    pipe::PipelineConfig config;
+    std::string error;
+    EXPECT_FALSE(parse_config(toml, "t.toml", config, error));
+    EXPECT_NE(error.find(message), std::string::npos) << "got: " << error;
+    EXPECT_EQ(error.find('\n'), std::string::npos) << error;
+  }
+}
+
+TEST(Config, NonAsciiInCommentsAndStringsIsFine) {
+  pipe::PipelineConfig config;
+  std::string error;
+  EXPECT_TRUE(parse_config("# r\xc3\xa9glage du volume\n[volume]\nresolution = 128 # caf\xc3\xa9\n", "t.toml", config, error))
+      << error;
+  EXPECT_EQ(config.volume.resolution.x(), 128);
+  // A string value is the wrong type here, but it must be judged as such, not as non-ASCII.
+  EXPECT_FALSE(parse_config("[icp]\nangle_threshold_deg = \"caf\xc3\xa9 # x\"\n", "t.toml", config, error));
+  EXPECT_NE(error.find("must be a number"), std::string::npos) << error;
+}
+
+}  // namespace
+}  // namespace sf::fw

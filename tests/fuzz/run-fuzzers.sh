@@ -34,9 +34,12 @@ step "seed corpora (ctest -L fuzz)"
 ctest --test-dir "$build/tests/fuzz" -L fuzz --output-on-failure
 
 work=$(mktemp -d "${TMPDIR:-/tmp}/sf-fuzz-run.XXXXXX")
+# The targets' scratch files (also those a crash leaves behind), on tmpfs where there is one:
+# the path-only parsers write one file per run, 100x faster there than on a disk.
+scratch=$(mktemp -d /dev/shm/sf-fuzz-scratch.XXXXXX 2>/dev/null || mktemp -d "$work/scratch.XXXXXX")
 keep=0
-trap '[[ $keep == 1 ]] || rm -rf "$work"' EXIT
-export TMPDIR="$work"  # the targets' scratch files, also those a crash leaves behind
+trap 'rm -rf "$scratch"; [[ $keep == 1 ]] || rm -rf "$work"' EXIT
+export TMPDIR="$scratch"
 
 dict_for() {
   case $1 in
