@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing, then builds and runs every test: host Release (all tests, the
 # end-to-end runs on real data included), host ASan+UBSan (unit tests) and aarch64 under
-# qemu-aarch64 (unit tests), then the libFuzzer targets over their corpora and for a short
-# fuzzing run each. Exits non-zero on the first failure.
+# qemu-aarch64 (unit tests), then the libFuzzer targets over their seed corpora. Exits non-zero on the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -28,7 +27,8 @@ SCANFORGE_SYSROOT="$sysroot" cmake --preset aarch64 >/dev/null
 cmake --build --preset aarch64 -j "$jobs"
 ctest --preset aarch64 -j "$jobs"
 
-step "fuzz targets (clang + libFuzzer): seed corpora, then ${SCANFORGE_FUZZ_SECONDS:-10} s each"
-bash tests/fuzz/run-fuzzers.sh "${SCANFORGE_FUZZ_SECONDS:-10}"
+# CI replays the committed corpora (deterministic); SCANFORGE_FUZZ_SECONDS=N also fuzzes N s each.
+step "fuzz targets (clang + libFuzzer)"
+bash tests/fuzz/run-fuzzers.sh "${SCANFORGE_FUZZ_SECONDS:-0}"
 
 step "all test suites passed"

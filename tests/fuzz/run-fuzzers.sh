@@ -5,6 +5,7 @@
 # leaked, ran out of memory or hung. Exits non-zero in that case.
 #
 # Usage: tests/fuzz/run-fuzzers.sh [SECONDS] [TARGET...]     e.g. run-fuzzers.sh 60 png_depth
+#   SECONDS = 0 runs the seed corpora only: deterministic, which is what CI wants.
 #   SCANFORGE_JOBS   parallel build jobs (default 2)
 #   FUZZ_ARGS        extra libFuzzer flags for every target, e.g. "-fork=1 -ignore_crashes=1"
 #   SF_FUZZ_SKIP     checks to turn off while a known finding is being fixed, comma-separated:
@@ -32,6 +33,11 @@ cmake --build "$build" -j "$jobs" --target sf_fuzz
 
 step "seed corpora (ctest -L fuzz)"
 ctest --test-dir "$build/tests/fuzz" -L fuzz --output-on-failure
+
+if [[ $seconds == 0 ]]; then
+  step "seed corpora only (SECONDS = 0): no fuzzing run"
+  exit 0
+fi
 
 work=$(mktemp -d "${TMPDIR:-/tmp}/sf-fuzz-run.XXXXXX")
 # The targets' scratch files (also those a crash leaves behind), on tmpfs where there is one:
