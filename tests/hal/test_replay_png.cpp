@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <string_view>
+#include <vector>
+
 #include "hal/replay/png_depth.hpp"
 #include "hal/test_replay_fixtures.hpp"
 
@@ -11,6 +15,36 @@ using testing::TempDir;
 
 constexpr int kW = 9;  // odd sizes catch stride and row-pointer mistakes
 constexpr int kH = 7;
+
+// tests/fuzz/crashes/png_depth/text_chunk_declares_1gb.png: the signature, IHDR (5x2, 16-bit
+// grey), then a tEXt chunk that declares 0x43500019 bytes (1.1 GB) and holds 23.
+constexpr std::uint8_t kTextDeclares1Gb[] = {
+    0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0x00, 0x00, 0x00, 0x0d, 0x49, 0x48, 0x44, 0x52,
+    0x00, 0x00, 0x00, 0x05, 0x00, 0x00, 0x00, 0x02, 0x10, 0x00, 0x00, 0x00, 0x00, 0xe5, 0x91, 0x95,
+    0xc2, 0x43, 0x50, 0x00, 0x19, 0x74, 0x45, 0x58, 0x74, 0x43, 0x6f, 0x6d, 0x6d, 0x65, 0x6e, 0x74,
+    0x00, 0x64, 0x65, 0x70, 0x74, 0x68, 0x20, 0x69, 0x6e, 0x20, 0x49, 0x44, 0x41, 0x54, 0x30, 0x82};
+
+std::uint32_t crc32(const std::uint8_t* data, std::size_t size) {
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (std::size_t i = 0; i < size; ++i) {
+    c ^= data[i];
+    for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+  }
+  return c ^ 0xFFFFFFFFu;
+}
+
+// A whole chunk (length, type, data, CRC) of `type` holding `size` bytes: a keyword, its NUL,
+// then filler.
+std::vector<std::uint8_t> chunk(std::string_view type, std::size_t size) {
+  std::vector<std::uint8_t> out(12 + size, 'x');
+  for (int i = 0; i < 4; ++i) out[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(size >> (24 - 8 * i));
+  std::copy(type.begin(), type.end(), out.begin() + 4);
+  out[8] = 'k';
+  out[9] = 0;
+  const std::uint32_t crc = crc32(&out[4], 4 + size);
+  for (int i = 0; i < 4; ++i) out[8 + size + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(crc >> (24 - 8 * i));
+  return out;
+}
 
 class PngDepthDecoderTest : public ::testing::Test {
  protected:
@@ -174,6 +208,48 @@ TEST_F(PngDepthDecoderTest, VgaFrameDecodesWithoutHeapFallback) {
   for (int i = 0; i < 2; ++i) ASSERT_TRUE(decoder.decode(file.c_str(), image.view()).is_ok());
   EXPECT_EQ(decoder.heap_fallbacks(), 0u);
   EXPECT_TRUE(std::equal(values.begin(), values.end(), image.data()));
+}
+
+TEST_F(PngDepthDecoderTest, ChunkDeclaringAGigabyteIsRefusedWithoutAllocatingIt) {
+  const auto file = dir_.path() / "text_chunk_declares_1gb.png";
+  testing::write_bytes(file, {std::begin(kTextDeclares1Gb), std::end(kTextDeclares1Gb)});
+  PngHeader header;
+  const Status head = decoder_.read_header(file.c_str(), header);
+  EXPECT_EQ(head.code(), StatusCode::corrupt_data);
+  EXPECT_NE(head.message().find("truncated"), std::string::npos) << head.message();
+  expect_names(head, file.string());
+  pipe::DepthImage image(5, 2);
+  EXPECT_EQ(decoder_.decode(file.c_str(), image.view()).code(), StatusCode::corrupt_data);
+  // libpng's allocations all fit the decoder's 256 KiB arena: none went to malloc.
+  EXPECT_EQ(decoder_.heap_fallbacks(), 0u);
+}
+
+TEST_F(PngDepthDecoderTest, MetadataChunksLargerThanTheArenaAreSkippedAndTheImageDecodes) {
+  const std::vector<std::uint16_t> values = testing::pattern(kW, kH, 13);
+  const std::vector<std::uint8_t> plain = testing::read_bytes(write("plain.png", values));
+  const std::size_t idat = testing::chunk_data_offset(plain, "IDAT") - 8;
+  const std::size_t iend = testing::chunk_data_offset(plain, "IEND") - 8;
+  ASSERT_TRUE(idat > 8 && iend > idat);
+  // Every chunk that libpng 1.6 would read whole into one malloc'd buffer, before the image
+  // (png_read_info) and after it (png_read_end).
+  for (const std::string_view type : {"tEXt", "zTXt", "iTXt", "iCCP", "eXIf", "sPLT", "pCAL", "sCAL"}) {
+    const std::vector<std::uint8_t> extra = chunk(type, PngDepthDecoder::kArenaBytes + 1000);
+    std::vector<std::uint8_t> bytes(plain.begin(), plain.begin() + static_cast<std::ptrdiff_t>(idat));
+    bytes.insert(bytes.end(), extra.begin(), extra.end());
+    bytes.insert(bytes.end(), plain.begin() + static_cast<std::ptrdiff_t>(idat),
+                 plain.begin() + static_cast<std::ptrdiff_t>(iend));
+    bytes.insert(bytes.end(), extra.begin(), extra.end());
+    bytes.insert(bytes.end(), plain.begin() + static_cast<std::ptrdiff_t>(iend), plain.end());
+    const auto file = dir_.path() / ("big_" + std::string(type) + ".png");
+    testing::write_bytes(file, bytes);
+
+    std::fill(image_.data(), image_.data() + image_.size(), 0);
+    const std::uint64_t fallbacks = decoder_.heap_fallbacks();
+    const Status s = decoder_.decode(file.c_str(), image_.view());
+    EXPECT_TRUE(s.is_ok()) << type << ": " << s.message();
+    EXPECT_TRUE(std::equal(values.begin(), values.end(), image_.data())) << type;
+    EXPECT_EQ(decoder_.heap_fallbacks(), fallbacks) << type << " went to malloc";
+  }
 }
 
 }  // namespace

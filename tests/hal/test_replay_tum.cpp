@@ -2,9 +2,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <sstream>
 
 #include "hal/replay/depth_sensor_tum.hpp"
+#include "hal/replay/replay_files.hpp"
 #include "hal/test_replay_fixtures.hpp"
 
 namespace sf::hal::replay {
@@ -437,6 +439,100 @@ TEST_F(TumReplayTest, OpenWhileStartedIsRefused) {
   EXPECT_EQ(sensor.open(uri(dir)).code(), StatusCode::invalid_argument);
   ASSERT_TRUE(sensor.stop().is_ok());
   EXPECT_TRUE(sensor.open(uri(dir)).is_ok());
+}
+
+TEST_F(TumReplayTest, ControlCharactersInPathsAndLinesAreEscapedOnOneLine) {
+  // A directory name may hold a newline; the message must still be one line.
+  const Status missing = TumDepthSensor().open("tum:" + (tmp_.path() / "no\nsuch").string());
+  EXPECT_EQ(missing.code(), StatusCode::not_found);
+  expect_names(missing, (tmp_.path() / "no\\nsuch").string());
+
+  const fs::path dir = make("ctrl\x1b", 1);
+  testing::write_text(dir / "depth.txt", stamp_text(kT0) + " depth/\x01missing.png\n");
+  const Status s = TumDepthSensor().open(uri(dir));
+  EXPECT_EQ(s.code(), StatusCode::not_found);
+  expect_names(s, "ctrl\\x1b/depth.txt:1: ");
+  expect_names(s, "depth/\\x01missing.png: no such file");
+}
+
+// parse_double is every replay text file's number reader.
+TEST(ReplayFiles, ParseDoubleRefusesASecondSignAfterThePlus) {
+  for (const char* bad : {"+-1", "+-0", "+-inf", "+-", "++1", "+", "-+1", ""}) {
+    double v = 42;
+    EXPECT_FALSE(parse_double(bad, v)) << bad;
+    EXPECT_EQ(v, 42) << bad;
+  }
+  double v = 0;
+  ASSERT_TRUE(parse_double("+1.5", v));
+  EXPECT_EQ(v, 1.5);
+  ASSERT_TRUE(parse_double("-2e3", v));
+  EXPECT_EQ(v, -2000.0);
+  ASSERT_TRUE(parse_double("+inf", v));
+  EXPECT_TRUE(std::isinf(v) && v > 0);
+}
+
+class ReplayFilesTest : public ::testing::Test {
+ protected:
+  fs::path write(const std::string& name, const std::string& text) {
+    const fs::path file = tmp_.path() / name;
+    testing::write_text(file, text);
+    return file;
+  }
+  static void expect_one_line_naming(const Status& s, const std::string& file, const std::string& what) {
+    EXPECT_EQ(s.code(), StatusCode::corrupt_data) << s.message();
+    EXPECT_EQ(s.message().rfind(file, 0), 0u) << "'" << s.message() << "' does not start with " << file;
+    EXPECT_TRUE(contains(s, what)) << "'" << s.message() << "' does not name " << what;
+    EXPECT_EQ(s.message().find('\n'), std::string::npos) << s.message();
+  }
+  TempDir tmp_{"files"};
+};
+
+TEST_F(ReplayFilesTest, FocalLengthOrCentreThatDoesNotFitAFloatIsRefusedByField) {
+  struct Case {
+    const char* text;
+    const char* field;
+  };
+  // Each passes the checks in double; as a float it would be inf, 0 or subnormal (1/f = inf).
+  for (const Case c : {Case{"585 0 320\n0 5e+85 240\n0 0 1\n", "fy (entry 5) = 5e+85"},
+                       Case{"1e-300 0 320\n0 585 240\n0 0 1\n", "fx (entry 1) = 1e-300"},
+                       Case{"1e-40 0 320\n0 585 240\n0 0 1\n", "fx (entry 1) = 1e-40"},
+                       Case{"585 0 1e39\n0 585 240\n0 0 1\n", "cx (entry 3) = 1e+39"},
+                       Case{"585 0 320\n0 585 -1e300\n0 0 1\n", "cy (entry 6) = -1e+300"}}) {
+    const fs::path file = write("camera-intrinsics.txt", c.text);
+    CameraMatrix m{-1, -2, -3, -4};
+    const Status s = read_camera_intrinsics(file, m);
+    expect_one_line_naming(s, file.string(), c.field);
+    EXPECT_TRUE(m.fx == -1 && m.fy == -2 && m.cx == -3 && m.cy == -4) << "output changed for " << c.field;
+  }
+  // Small but normal focal lengths and a centre that rounds to 0 are floats like any other.
+  const fs::path file = write("camera-intrinsics.txt", "1e-3 0 1e-300\n0 3e38 -240\n0 0 1\n");
+  CameraMatrix m;
+  ASSERT_TRUE(read_camera_intrinsics(file, m).is_ok());
+  EXPECT_FLOAT_EQ(m.fx, 1e-3f);
+  EXPECT_FLOAT_EQ(m.fy, 3e38f);
+  EXPECT_EQ(m.cx, 0.0f);
+  EXPECT_FLOAT_EQ(m.cy, -240.0f);
+}
+
+TEST_F(ReplayFilesTest, HugeQuaternionComponentIsItsRotationNotTheIdentity) {
+  // qy = 1e200: its square overflows, but the quaternion is a half turn about y.
+  const fs::path file = write("groundtruth.txt", "1.0 1 2 3 0 1e200 0 1\n");
+  std::vector<TimedPose> poses;
+  ASSERT_TRUE(read_tum_trajectory(file, poses).is_ok());
+  ASSERT_EQ(poses.size(), 1u);
+  const Eigen::Matrix3d half_turn_y = Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  EXPECT_LT((poses[0].T_world_from_cam.linear() - half_turn_y).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_EQ(poses[0].T_world_from_cam.translation(), Eigen::Vector3d(1, 2, 3));
+}
+
+TEST_F(ReplayFilesTest, QuaternionWhoseLengthOverflowsOrVanishesIsCorruptNamingTheLine) {
+  // The first overflows even when scaled; the others are shorter than 1e-6 (squares underflow).
+  for (const char* q : {"1.5e308 1.5e308 0 0", "0 0 0 1e-7", "1e-200 0 0 1e-200", "0 0 0 0"}) {
+    const fs::path file = write("groundtruth.txt", std::string("# tx ty tz qx qy qz qw\n1.0 0 0 0 ") + q + "\n");
+    std::vector<TimedPose> poses;
+    const Status s = read_tum_trajectory(file, poses);
+    expect_one_line_naming(s, file.string() + ":2", "quaternion");
+  }
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "hal/quote.hpp"
 #include "hal/synthetic/depth_sensor_synthetic.hpp"
 
 namespace sf::hal::synthetic {
@@ -76,6 +77,43 @@ TEST(SyntheticUri, RejectsMalformedQueriesNamingTheKeyOrValue) {
     EXPECT_TRUE(contains(s.message(), c.named)) << c.uri << " -> " << s.message();
     EXPECT_EQ(s.message().find('\n'), std::string::npos) << c.uri;
   }
+}
+
+TEST(QuoteText, EscapesControlCharactersAndBackslashesOnly) {
+  EXPECT_EQ(escape_text(std::string_view("a\nb\rc\td\\e\x01\x1f\x7f\0f", 14)), "a\\nb\\rc\\td\\\\e\\x01\\x1f\\x7f\\x00f");
+  EXPECT_EQ(escape_text("caf\xc3\xa9 'x' ~"), "caf\xc3\xa9 'x' ~");  // UTF-8 and quotes as they are
+  EXPECT_EQ(quote_text("a\nb"), "'a\\nb'");
+  EXPECT_EQ(escape_text("abc\ndef", 4), "abc\\n...");
+  EXPECT_EQ(escape_text("abc", 3), "abc");
+}
+
+TEST(SyntheticUri, ControlCharactersInTheUriAreEscapedInEveryMessage) {
+  struct Case {
+    std::string uri;
+    const char* named;
+  };
+  const std::vector<Case> cases = {
+      {"synthetic:tabletop?seed=1\nframes=2", "'1\\nframes=2'"},  // the fuzzers' reproducer
+      {"synthetic:tabletop?noise=o\x1b[2Jn", "'o\\x1b[2Jn'"},
+      {"synthetic:tabletop?\tframes=2", "'\\tframes'"},
+      {"synthetic:tabletop?seed=1&seed=1\r", "'synthetic:tabletop?seed=1&seed=1\\r'"},
+      {"synthetic:tabletop?frames=1&\n", "'\\n'"},
+      {"synthetic:\ntabletop", "'\\ntabletop'"},
+      {"\nsynthetic:tabletop", "'\\nsynthetic:tabletop'"},
+  };
+  for (const Case& c : cases) {
+    SyntheticOptions o;
+    o.seed = 99;
+    const Status s = parse_synthetic_uri(c.uri, o);
+    EXPECT_EQ(s.code(), StatusCode::invalid_argument) << quote_text(c.uri);
+    EXPECT_TRUE(contains(s.message(), c.named)) << quote_text(c.uri) << " -> " << quote_text(s.message());
+    EXPECT_EQ(s.message().find_first_of("\n\r"), std::string::npos) << quote_text(s.message());
+    EXPECT_EQ(o.seed, 99u) << "a failed parse changed its output";
+  }
+  // A scene name with a control character is refused before it reaches the scene's own message.
+  const Status s = SyntheticDepthSensor().open("synthetic:table\ntop");
+  EXPECT_EQ(s.code(), StatusCode::invalid_argument);
+  EXPECT_EQ(s.message().find('\n'), std::string::npos) << quote_text(s.message());
 }
 
 TEST(SyntheticSensor, EnumerateListsEveryBuiltInSceneAsAnOpenableUri) {

@@ -6,6 +6,7 @@
 #include <string>
 #include <system_error>
 
+#include "hal/quote.hpp"
 #include "hal/replay/replay_files.hpp"
 
 namespace sf::hal::replay {
@@ -58,14 +59,15 @@ Status FolderDepthSensor::open(std::string_view uri) {
     n.depth = it->path();
     found.push_back(std::move(n));
   }
-  if (ec) return {StatusCode::io_error, dir.string() + ": cannot list: " + ec.message()};
-  if (found.empty()) return {StatusCode::not_found, dir.string() + ": no frame-XXXXXX.depth.png files"};
+  if (ec) return {StatusCode::io_error, escape_text(dir.string()) + ": cannot list: " + ec.message()};
+  if (found.empty()) return {StatusCode::not_found, escape_text(dir.string()) + ": no frame-XXXXXX.depth.png files"};
   std::sort(found.begin(), found.end(), [](const Numbered& a, const Numbered& b) { return a.number < b.number; });
   for (std::size_t i = 1; i < found.size(); ++i) {
     if (found[i].number == found[i - 1].number) {
-      return {StatusCode::corrupt_data, dir.string() + ": " + found[i - 1].depth.filename().string() + " and " +
-                                            found[i].depth.filename().string() + " are both frame " +
-                                            std::to_string(found[i].number)};
+      return {StatusCode::corrupt_data, escape_text(dir.string()) + ": " +
+                                            escape_text(found[i - 1].depth.filename().string()) + " and " +
+                                            escape_text(found[i].depth.filename().string()) +
+                                            " are both frame " + std::to_string(found[i].number)};
     }
   }
 

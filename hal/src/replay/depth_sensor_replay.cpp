@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <system_error>
 
+#include "hal/quote.hpp"
+
 namespace sf::hal::replay {
 
 namespace {
@@ -19,10 +21,10 @@ Status ReplayDepthSensor::begin_open(std::string_view uri, std::string& dir) {
   const std::string prefix = std::string(scheme_) + ":";
   if (uri.substr(0, prefix.size()) != prefix) {
     return {StatusCode::invalid_argument,
-            "URI '" + std::string(uri) + "' is not a " + prefix + " URI (expected " + prefix + "DIR)"};
+            "URI " + quote_text(uri) + " is not a " + prefix + " URI (expected " + prefix + "DIR)"};
   }
   dir = std::string(uri.substr(prefix.size()));
-  if (dir.empty()) return {StatusCode::invalid_argument, "URI '" + std::string(uri) + "' names no directory"};
+  if (dir.empty()) return {StatusCode::invalid_argument, "URI " + quote_text(uri) + " names no directory"};
   if (!std::isfinite(raw_per_metre_) || raw_per_metre_ <= 0) {
     return {StatusCode::invalid_argument,
             std::string(scheme_) + ": depth scale (raw units per metre) must be positive, got " +
@@ -30,7 +32,7 @@ Status ReplayDepthSensor::begin_open(std::string_view uri, std::string& dir) {
   }
   std::error_code ec;
   if (!std::filesystem::is_directory(dir, ec)) {
-    return {StatusCode::not_found, dir + ": no such directory"};
+    return {StatusCode::not_found, escape_text(dir) + ": no such directory"};
   }
   return Status::ok();
 }

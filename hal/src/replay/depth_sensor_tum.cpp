@@ -7,6 +7,7 @@
 #include <string>
 #include <system_error>
 
+#include "hal/quote.hpp"
 #include "replay/text_lines.hpp"
 
 namespace sf::hal::replay {
@@ -58,7 +59,7 @@ Status read_depth_list(const fs::path& dir, std::vector<ReplayFrame>& frames) {
     const fs::path png = dir / fs::path(std::string(file));
     std::error_code ec;
     if (!fs::is_regular_file(png, ec)) {
-      return {StatusCode::not_found, lines.where() + ": " + png.string() + ": no such file"};
+      return {StatusCode::not_found, lines.where() + ": " + escape_text(png.string()) + ": no such file"};
     }
     ReplayFrame frame;
     frame.path = png.string();

@@ -12,6 +12,8 @@
 #include <cstring>
 #include <vector>
 
+#include "hal/quote.hpp"
+
 namespace sf::hal::replay {
 namespace {
 
@@ -164,6 +166,14 @@ void run_decode(DecodeJob* job) {
   png_set_read_fn(job->png, job, on_png_read);
   png_set_sig_bytes(job->png, static_cast<int>(sizeof sig));
   png_set_user_limits(job->png, PngDepthDecoder::kMaxSide, PngDepthDecoder::kMaxSide);
+  // libpng 1.6 mallocs the whole declared length of these chunks (up to 2 GB, for a 64-byte
+  // file) before reading them; the chunk malloc limit only warns. Depth needs none of them, so
+  // they are skipped unread, as unknown chunks are: 5 bytes (name and NUL) per entry.
+  static constexpr png_byte kSkipped[] = "tEXt\0zTXt\0iTXt\0iCCP\0eXIf\0sPLT\0pCAL\0sCAL";
+  static_assert(sizeof kSkipped == 8 * 5);
+  png_set_keep_unknown_chunks(job->png, PNG_HANDLE_CHUNK_NEVER, kSkipped, 8);
+  // Caps what libpng may still decompress into one buffer; no chunk a depth image needs is near it.
+  png_set_chunk_malloc_max(job->png, PngDepthDecoder::kArenaBytes);
   png_read_info(job->png, job->info);
   job->width = png_get_image_width(job->png, job->info);
   job->height = png_get_image_height(job->png, job->info);
@@ -230,8 +240,8 @@ Status decode_file(const char* path, DecodeJob& job, Arena& arena, std::vector<u
   job.file.fd = ::open(path, O_RDONLY | O_CLOEXEC);
   if (job.file.fd < 0) {
     const int err = errno;
-    if (err == ENOENT || err == ENOTDIR) return {StatusCode::not_found, std::string(path) + ": no such file"};
-    return {StatusCode::io_error, std::string(path) + ": cannot open: " + std::strerror(err)};
+    if (err == ENOENT || err == ENOTDIR) return {StatusCode::not_found, escape_text(path) + ": no such file"};
+    return {StatusCode::io_error, escape_text(path) + ": cannot open: " + std::strerror(err)};
   }
   job.file.buf = read_buffer.data();
   job.file.cap = read_buffer.size();
@@ -243,23 +253,23 @@ Status decode_file(const char* path, DecodeJob& job, Arena& arena, std::vector<u
   switch (job.outcome) {
     case Outcome::ok: return Status::ok();
     case Outcome::not_png:
-      return {StatusCode::corrupt_data, std::string(path) + ": not a PNG file (bad signature)"};
+      return {StatusCode::corrupt_data, escape_text(path) + ": not a PNG file (bad signature)"};
     case Outcome::truncated:
-      return {StatusCode::corrupt_data, std::string(path) + ": truncated PNG (file ends early)"};
+      return {StatusCode::corrupt_data, escape_text(path) + ": truncated PNG (file ends early)"};
     case Outcome::read_error:
-      return {StatusCode::io_error, std::string(path) + ": read failed: " + std::strerror(job.file.err)};
+      return {StatusCode::io_error, escape_text(path) + ": read failed: " + std::strerror(job.file.err)};
     case Outcome::libpng_error:
-      return {StatusCode::corrupt_data, std::string(path) + ": corrupt PNG: " + job.message};
+      return {StatusCode::corrupt_data, escape_text(path) + ": corrupt PNG: " + escape_text(job.message)};
     case Outcome::wrong_format:
       return {StatusCode::corrupt_data,
-              std::string(path) + " is " + png_format_name(job.bit_depth, job.color_type) + ", expected 16-bit grey"};
+              escape_text(path) + " is " + png_format_name(job.bit_depth, job.color_type) + ", expected 16-bit grey"};
     case Outcome::wrong_size:
-      return {StatusCode::corrupt_data, std::string(path) + " is " + std::to_string(job.width) + "x" +
+      return {StatusCode::corrupt_data, escape_text(path) + " is " + std::to_string(job.width) + "x" +
                                             std::to_string(job.height) + ", expected " +
                                             std::to_string(job.expect_width) + "x" +
                                             std::to_string(job.expect_height)};
   }
-  return {StatusCode::corrupt_data, std::string(path) + ": unreadable PNG"};
+  return {StatusCode::corrupt_data, escape_text(path) + ": unreadable PNG"};
 }
 
 }  // namespace
@@ -279,7 +289,7 @@ Status PngDepthDecoder::read_header(const char* path, PngHeader& out) {
 
 Status PngDepthDecoder::decode(const char* path, pipe::ImageView<std::uint16_t> dst) {
   if (dst.empty() || dst.height > static_cast<int>(state_->rows.size())) {
-    return {StatusCode::invalid_argument, std::string(path) + ": decoder has rows for " +
+    return {StatusCode::invalid_argument, escape_text(path) + ": decoder has rows for " +
                                               std::to_string(state_->rows.size()) + " lines, image has " +
                                               std::to_string(dst.height) + " (call reserve_rows at open)"};
   }

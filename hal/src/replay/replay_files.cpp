@@ -3,18 +3,24 @@
 #include <algorithm>
 #include <array>
 #include <charconv>
+#include <cfloat>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <string>
 #include <system_error>
 
+#include "hal/quote.hpp"
 #include "replay/text_lines.hpp"
 
 namespace sf::hal::replay {
 
 bool parse_double(std::string_view token, double& out) {
+  if (!token.empty() && token.front() == '+') {
+    token.remove_prefix(1);  // from_chars refuses a leading '+'...
+    if (!token.empty() && token.front() == '-') return false;  // ...but would read "+-1" as -1
+  }
   if (token.empty()) return false;
-  if (token.front() == '+') token.remove_prefix(1);  // from_chars refuses a leading '+'
   const char* end = token.data() + token.size();
   const auto [ptr, ec] = std::from_chars(token.data(), end, out);
   // Out-of-range values are errors: a pose or focal length that overflows a double is garbage.
@@ -22,6 +28,12 @@ bool parse_double(std::string_view token, double& out) {
 }
 
 namespace {
+
+std::string number_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
 
 // Reads every whitespace-separated number of a small matrix file. Up to kMax are kept; count
 // says how many there were.
@@ -44,7 +56,21 @@ Status read_numbers(const std::filesystem::path& file, std::array<double, kMax>&
       ++count;
     }
   }
-  if (lines.failed()) return {StatusCode::io_error, file.string() + ": read failed"};
+  if (lines.failed()) return {StatusCode::io_error, lines.name() + ": read failed"};
+  return Status::ok();
+}
+
+// One entry of the matrix as the float that CameraMatrix stores. Checked in double first: a
+// double outside float's range does not convert (undefined behaviour), and one that converts
+// can still round to 0 (fx = 1e-300). A focal length must be a normal float, so that 1/f is finite.
+Status to_float(const std::string& name, const char* field, double v, bool focal, float& out) {
+  const bool fits = std::abs(v) <= static_cast<double>(FLT_MAX);
+  const float f = fits ? static_cast<float>(v) : 0.0f;
+  if (!fits || !std::isfinite(f) || (focal && !(std::isnormal(f) && f > 0))) {
+    return {StatusCode::corrupt_data, name + ": " + field + " = " + number_text(v) + " does not fit a float" +
+                                          (focal ? " (must be positive, 1.2e-38 to 3.4e+38)" : "")};
+  }
+  out = f;
   return Status::ok();
 }
 
@@ -54,7 +80,7 @@ Status read_camera_intrinsics(const std::filesystem::path& file, CameraMatrix& o
   std::array<double, 9> m{};
   std::size_t count = 0;
   if (Status s = read_numbers(file, m, count); !s) return s;
-  const std::string name = file.string();
+  const std::string name = escape_text(file.string());
   if (count != 9) {
     return {StatusCode::corrupt_data,
             name + ": expected 9 numbers (a 3x3 matrix), found " + std::to_string(count)};
@@ -71,7 +97,12 @@ Status read_camera_intrinsics(const std::filesystem::path& file, CameraMatrix& o
   if (m[6] != 0 || m[7] != 0 || m[8] != 1) {
     return {StatusCode::corrupt_data, name + ": bottom row must be 0 0 1"};
   }
-  out = {static_cast<float>(m[0]), static_cast<float>(m[4]), static_cast<float>(m[2]), static_cast<float>(m[5])};
+  CameraMatrix k;
+  if (Status s = to_float(name, "fx (entry 1)", m[0], true, k.fx); !s) return s;
+  if (Status s = to_float(name, "fy (entry 5)", m[4], true, k.fy); !s) return s;
+  if (Status s = to_float(name, "cx (entry 3)", m[2], false, k.cx); !s) return s;
+  if (Status s = to_float(name, "cy (entry 6)", m[5], false, k.cy); !s) return s;
+  out = k;
   return Status::ok();
 }
 
@@ -80,7 +111,7 @@ Status read_pose_4x4(const std::filesystem::path& file, pipe::Pose& T_world_from
   std::size_t count = 0;
   has_pose = false;
   if (Status s = read_numbers(file, m, count); !s) return s;
-  const std::string name = file.string();
+  const std::string name = escape_text(file.string());
   if (count != 16) {
     return {StatusCode::corrupt_data,
             name + ": expected 16 numbers (a 4x4 matrix), found " + std::to_string(count)};
@@ -129,12 +160,19 @@ Status read_tum_trajectory(const std::filesystem::path& file, std::vector<TimedP
     if (!std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); })) {
       return {StatusCode::corrupt_data, lines.where() + ": values must be finite"};
     }
-    if (Eigen::Vector4d(v[4], v[5], v[6], v[7]).norm() < 1e-6) {
-      return {StatusCode::corrupt_data, lines.where() + ": quaternion has zero length"};
+    // Scaled by its largest component first, so that no square overflows or underflows: qy =
+    // 1e200 is a half turn about y, not an infinite norm that normalises to a zero quaternion.
+    const Eigen::Vector4d q(v[4], v[5], v[6], v[7]);
+    const double q_max = q.cwiseAbs().maxCoeff();
+    const Eigen::Vector4d q_scaled = q_max > 0 ? Eigen::Vector4d(q / q_max) : q;
+    const double q_norm = q_max * q_scaled.norm();
+    if (!std::isfinite(q_norm)) {
+      return {StatusCode::corrupt_data, lines.where() + ": quaternion length overflows a double"};
     }
-    out.push_back({v[0], pipe::pose_from_tum(v[1], v[2], v[3], v[4], v[5], v[6], v[7])});
+    if (!(q_norm >= 1e-6)) return {StatusCode::corrupt_data, lines.where() + ": quaternion has zero length"};
+    out.push_back({v[0], pipe::pose_from_tum(v[1], v[2], v[3], q_scaled[0], q_scaled[1], q_scaled[2], q_scaled[3])});
   }
-  if (lines.failed()) return {StatusCode::io_error, file.string() + ": read failed"};
+  if (lines.failed()) return {StatusCode::io_error, lines.name() + ": read failed"};
   std::stable_sort(out.begin(), out.end(),
                    [](const TimedPose& a, const TimedPose& b) { return a.timestamp_s < b.timestamp_s; });
   return Status::ok();

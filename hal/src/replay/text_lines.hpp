@@ -8,6 +8,7 @@
 #include <string_view>
 #include <system_error>
 
+#include "hal/quote.hpp"
 #include "hal/status.hpp"
 
 namespace sf::hal::replay {
@@ -32,22 +33,14 @@ inline bool is_blank_or_comment(std::string_view line) {
   return first == std::string_view::npos || line[first] == '#';
 }
 
-// Text quoted in a one-line message: tabs become spaces, other control characters '?', and it
-// is cut at 60 characters.
-inline std::string printable(std::string_view text) {
-  constexpr std::size_t kMax = 60;
-  std::string out;
-  for (char c : text.substr(0, kMax)) {
-    out += c == '\t' ? ' ' : (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) ? '?' : c;
-  }
-  if (text.size() > kMax) out += "...";
-  return out;
-}
+// A line or token of a file, for a one-line message: control characters escaped (\t, \xNN),
+// cut at 60 characters.
+inline std::string printable(std::string_view text) { return escape_text(text, 60); }
 
 class TextLines {
  public:
   Status open(const std::filesystem::path& file) {
-    name_ = file.string();
+    name_ = escape_text(file.string());  // for messages only
     std::error_code ec;
     if (!std::filesystem::is_regular_file(file, ec)) {
       if (std::filesystem::exists(file, ec)) return {StatusCode::io_error, name_ + ": not a regular file"};
@@ -66,9 +59,9 @@ class TextLines {
   }
   // True when reading stopped on an error rather than at the end of the file.
   bool failed() const { return in_.bad(); }
-  // "path:line" of the line last returned.
+  // "path:line" of the line last returned, the path escaped for a one-line message.
   std::string where() const { return name_ + ":" + std::to_string(number_); }
-  const std::string& name() const { return name_; }
+  const std::string& name() const { return name_; }  // escaped, as in where()
 
  private:
   std::ifstream in_;

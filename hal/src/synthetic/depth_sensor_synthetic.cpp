@@ -1,8 +1,11 @@
 #include "hal/synthetic/depth_sensor_synthetic.hpp"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <optional>
+
+#include "hal/quote.hpp"
 
 namespace sf::hal::synthetic {
 
@@ -11,16 +14,6 @@ namespace {
 constexpr std::size_t kMaxFrames = 1000000;
 constexpr std::array<std::string_view, 7> kKeys = {"noise", "axial", "quantise", "grazing",
                                                     "edges", "seed", "frames"};
-
-// Built by appending: GCC 12 warns falsely (-Wrestrict) on "'" + std::string(s).
-std::string quoted(std::string_view s) {
-  std::string out;
-  out.reserve(s.size() + 2);
-  out += '\'';
-  out += s;
-  out += '\'';
-  return out;
-}
 
 Status bad(std::string message) { return {StatusCode::invalid_argument, "synthetic: " + std::move(message)}; }
 
@@ -36,7 +29,7 @@ Status parse_switch(std::string_view key, std::string_view value, std::optional<
   } else if (value == "off") {
     out = false;
   } else {
-    return bad("bad value " + quoted(value) + " for '" + std::string(key) + "' (expected on or off)");
+    return bad("bad value " + quote_text(value) + " for '" + std::string(key) + "' (expected on or off)");
   }
   return Status::ok();
 }
@@ -47,7 +40,7 @@ Status parse_count(std::string_view key, std::string_view value, std::uint64_t l
   const char* end = value.data() + value.size();
   const auto [ptr, ec] = std::from_chars(value.data(), end, parsed);
   if (value.empty() || ec != std::errc{} || ptr != end || parsed < lo || parsed > hi) {
-    return bad("bad value " + quoted(value) + " for '" + std::string(key) + "' (expected an integer in " +
+    return bad("bad value " + quote_text(value) + " for '" + std::string(key) + "' (expected an integer in " +
                std::to_string(lo) + ".." + std::to_string(hi) + ")");
   }
   out = parsed;
@@ -57,12 +50,17 @@ Status parse_count(std::string_view key, std::string_view value, std::uint64_t l
 }  // namespace
 
 Status parse_synthetic_uri(std::string_view uri, SyntheticOptions& out) {
-  if (!uri.starts_with(kScheme)) return bad("URI " + quoted(uri) + " does not start with 'synthetic:'");
+  if (!uri.starts_with(kScheme)) return bad("URI " + quote_text(uri) + " does not start with 'synthetic:'");
   const std::string_view rest = uri.substr(kScheme.size());
   const std::size_t question = rest.find('?');
   const std::string_view name = rest.substr(0, question);
   if (name.empty()) {
-    return bad("missing scene name in " + quoted(uri) + " (known: " + joined(SyntheticScene::names()) + ")");
+    return bad("missing scene name in " + quote_text(uri) + " (known: " + joined(SyntheticScene::names()) + ")");
+  }
+  // No scene name has one, and a scene's own errors quote its name as it is.
+  const auto is_control = [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; };
+  if (std::any_of(name.begin(), name.end(), is_control)) {
+    return bad("scene name " + quote_text(name) + " in " + quote_text(uri) + " has a control character");
   }
 
   SyntheticOptions options;
@@ -74,11 +72,13 @@ Status parse_synthetic_uri(std::string_view uri, SyntheticOptions& out) {
     const std::size_t amp = query.find('&');
     const std::string_view field = query.substr(0, amp);
     query = amp == std::string_view::npos ? std::string_view{} : query.substr(amp + 1);
-    if (amp != std::string_view::npos && query.empty()) return bad("empty query field at the end of " + quoted(uri));
+    if (amp != std::string_view::npos && query.empty()) {
+      return bad("empty query field at the end of " + quote_text(uri));
+    }
 
     const std::size_t eq = field.find('=');
     if (field.empty() || eq == 0 || eq == std::string_view::npos) {
-      return bad("query field " + quoted(field) + " in " + quoted(uri) + " is not key=value");
+      return bad("query field " + quote_text(field) + " in " + quote_text(uri) + " is not key=value");
     }
     const std::string_view key = field.substr(0, eq);
     const std::string_view value = field.substr(eq + 1);
@@ -87,9 +87,9 @@ Status parse_synthetic_uri(std::string_view uri, SyntheticOptions& out) {
       if (kKeys[k] == key) which = k;
     }
     if (which == kKeys.size()) {
-      return bad("unknown query key " + quoted(key) + " in " + quoted(uri) + " (known: " + joined(kKeys) + ")");
+      return bad("unknown query key " + quote_text(key) + " in " + quote_text(uri) + " (known: " + joined(kKeys) + ")");
     }
-    if (seen[which]) return bad("query key " + quoted(key) + " given twice in " + quoted(uri));
+    if (seen[which]) return bad("query key " + quote_text(key) + " given twice in " + quote_text(uri));
     seen[which] = true;
 
     Status s;

@@ -31,14 +31,24 @@ struct ImageView {
   }
 };
 
+// The default pixel: T{}, or T::Zero() for Eigen vectors, whose T{} leaves them uninitialised.
+template <typename T>
+T zero_pixel() {
+  if constexpr (requires { T::Zero(); }) {
+    return T::Zero();
+  } else {
+    return T{};
+  }
+}
+
 template <typename T>
 class Image {
  public:
   Image() = default;
-  Image(int width, int height, T fill = T{}) { allocate(width, height, fill); }
+  Image(int width, int height, T fill = zero_pixel<T>()) { allocate(width, height, fill); }
 
   // The only call that allocates. Call it from init(), never per frame.
-  void allocate(int width, int height, T fill = T{}) {
+  void allocate(int width, int height, T fill = zero_pixel<T>()) {
     width_ = width;
     height_ = height;
     pixels_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), fill);
