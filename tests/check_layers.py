@@ -1,16 +1,24 @@
 #!/usr/bin/env python3
-"""Checks the layer rules of ARCHITECTURE.md on every #include "..." in the tree.
+"""Checks the layer rules of ARCHITECTURE.md on every #include "..." and <...> in the tree.
 
 fixedpoint/ includes nothing of ours; pipeline/ only fixedpoint/ and itself; hal/ only
-fixedpoint/, pipeline/types/ and itself; firmware/ anything but tools/. Prints one line per
-violation and exits 1 if there is any.
+fixedpoint/, pipeline/types/ and itself; firmware/ anything but tools/. The plain types that
+hal/ and pipeline/ share (pipeline/include/pipeline/types/) include nothing but fixedpoint/,
+Eigen, the standard library and each other. Prints one line per violation and exits 1 if
+there is any.
 """
 import pathlib
 import re
 import sys
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"')
+INCLUDE = re.compile(r'^\s*#\s*include\s+["<]([^">]+)[">]')
+TYPES_DIR = ROOT / "pipeline" / "include" / "pipeline" / "types"
+
+
+def allowed_in_types(target):
+    standard = "/" not in target and not target.endswith(".h")  # <vector>, <cstdint>, ...
+    return standard or target.startswith(("Eigen/", "fixedpoint/", "pipeline/types/"))
 
 # layer -> include prefixes it may use (its own headers are always allowed)
 ALLOWED = {
@@ -33,6 +41,9 @@ def main():
                 if not match:
                     continue
                 target = match.group(1)
+                if path.is_relative_to(TYPES_DIR) and not allowed_in_types(target):
+                    violations.append(f"{path.relative_to(ROOT)}:{number}: pipeline/types/ may not include {target}")
+                    continue
                 if not target.startswith(OURS) or target.startswith(layer + "/"):
                     continue  # a local, private or own-layer header
                 if not any(target.startswith(prefix) for prefix in allowed):

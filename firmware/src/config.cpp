@@ -11,27 +11,13 @@
 
 #include <toml++/toml.h>
 
+#include "hal/quote.hpp"
+
 namespace sf::fw {
 namespace {
 
-// Quotes user text in a one-line message: control characters become escapes.
-std::string printable(std::string_view text) {
-  std::string out;
-  for (const char c : text) {
-    const auto byte = static_cast<unsigned char>(c);
-    if (c == '\n') {
-      out += "\\n";
-    } else if (byte < 0x20 || byte == 0x7f) {
-      static const char kHex[] = "0123456789abcdef";
-      out += "\\x";
-      out += kHex[byte >> 4];
-      out += kHex[byte & 15];
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
+// Config text quoted in a one-line message, control characters escaped.
+std::string printable(std::string_view text) { return hal::escape_text(text); }
 
 // Reads one table's keys against a fixed schema: unknown keys and bad values become errors.
 class TableReader {
@@ -273,6 +259,10 @@ bool check_consistency(const pipe::PipelineConfig& c, const std::string& source,
     error = text.str();
     return false;
   }
+  if (c.icp.iterations_coarse_to_fine.back() < 1) {
+    error = source + ": icp.iterations: the last (finest) level needs at least 1 iteration";
+    return false;
+  }
   const float voxel = (c.volume.size_m.cwiseQuotient(c.volume.resolution.cast<float>())).maxCoeff();
   if (c.volume.truncation_m < voxel) {
     std::ostringstream text;
@@ -286,16 +276,17 @@ bool check_consistency(const pipe::PipelineConfig& c, const std::string& source,
 
 }  // namespace
 
-bool parse_config(const std::string& toml_text, const std::string& source_name, pipe::PipelineConfig& config,
+bool parse_config(const std::string& toml_text, const std::string& file_name, pipe::PipelineConfig& config,
                   std::string& error) {
   error.clear();
+  const std::string source_name = printable(file_name);  // every message starts with it
   if (const int line = first_non_ascii_outside_strings(toml_text); line > 0) {
     error = source_name + ":" + std::to_string(line) + ": non-ASCII character outside a comment or string";
     return false;
   }
   toml::table root;
   try {
-    root = toml::parse(toml_text, source_name);  // Debian's toml++ is built with exceptions
+    root = toml::parse(toml_text, file_name);  // Debian's toml++ is built with exceptions
   } catch (const toml::parse_error& e) {
     error = source_name + ":" + std::to_string(e.source().begin.line) + ":" +
             std::to_string(e.source().begin.column) + ": " + printable(e.description());
@@ -310,20 +301,21 @@ bool parse_config(const std::string& toml_text, const std::string& source_name, 
 }
 
 bool load_config(const std::string& path, pipe::PipelineConfig& config, std::string& error) {
+  const std::string name = printable(path);
   std::error_code ec;
   if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec)) {
-    error = "cannot read config " + path + ": not a regular file";
+    error = "cannot read config " + name + ": not a regular file";
     return false;
   }
   std::ifstream file(path, std::ios::binary);
   if (!file) {
-    error = "cannot read config " + path + ": " + std::strerror(errno);
+    error = "cannot read config " + name + ": " + std::strerror(errno);
     return false;
   }
   std::ostringstream text;
   text << file.rdbuf();
   if (file.bad()) {
-    error = "cannot read config " + path + ": read error";
+    error = "cannot read config " + name + ": read error";
     return false;
   }
   return parse_config(text.str(), path, config, error);

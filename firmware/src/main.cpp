@@ -1,5 +1,9 @@
 // scanforge: the board binary. Subcommands follow CONTRACTS.md.
+#include <charconv>
+#include <cmath>
+#include <cstdint>
 #include <iostream>
+#include <system_error>
 #include <new>
 #include <vector>
 
@@ -7,8 +11,31 @@
 
 #include "firmware/scan.hpp"
 #include "firmware/sources.hpp"
+#include "hal/quote.hpp"
 
 namespace {
+
+// CLI11's own range checks quote the whole double range; these say what is wanted.
+const CLI::Validator kPositiveInteger(
+    [](std::string& text) -> std::string {
+      std::uint64_t value = 0;
+      const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+      if (text.empty() || ec != std::errc{} || end != text.data() + text.size() || value == 0)
+        return "must be a positive whole number, got " + sf::hal::quote_text(text);
+      return {};
+    },
+    "N>0");
+
+const CLI::Validator kPositiveNumber(
+    [](std::string& text) -> std::string {
+      double value = 0;
+      const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+      if (text.empty() || ec != std::errc{} || end != text.data() + text.size() || !std::isfinite(value) ||
+          value <= 0)
+        return "must be a positive number, got " + sf::hal::quote_text(text);
+      return {};
+    },
+    "S>0");
 
 int run_devices() {
   std::vector<sf::hal::SensorInfo> devices;
@@ -34,10 +61,10 @@ int main(int argc, char** argv) {
   CLI::App* scan_cmd = app.add_subcommand("scan", "run the full pipeline on one source and write the results");
   scan_cmd->add_option("--source", scan.source,
                        "synthetic:NAME | tum:DIR | folder:DIR (default: the built-in synthetic scene)");
-  scan_cmd->add_option("--frames", scan.frames, "stop after N frames (default: all)")->check(CLI::PositiveNumber);
+  scan_cmd->add_option("--frames", scan.frames, "stop after N frames (default: all)")->check(kPositiveInteger);
   scan_cmd->add_option("--intrinsics", scan.intrinsics, "fx,fy,cx,cy override, pixels at the source resolution");
   scan_cmd->add_option("--depth-scale", scan.depth_scale, "raw units per metre for image-file sources (TUM: 5000)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositiveNumber);
   scan_cmd->add_option("--config", scan.config_path, "TOML pipeline configuration (see config/default.toml)");
   scan_cmd->add_option("--mesh", scan.mesh_path, "mesh output: .ply, .stl or .obj")->capture_default_str();
   scan_cmd->add_option("--trajectory", scan.trajectory_path, "camera poses, TUM format, one line per frame");
@@ -52,7 +79,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "scanforge: " << e.what() << " (see scanforge --help)\n";
+    std::cerr << "scanforge: " << sf::hal::escape_text(e.what()) << " (see scanforge --help)\n";
     return 2;
   }
   try {

@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "firmware/atomic_file.hpp"
+#include "hal/quote.hpp"
 
 namespace sf::fw {
 namespace {
@@ -22,7 +23,7 @@ using hal::StatusCode;
 constexpr const char* kFormatHint = "; use .ply, .stl or .obj";
 
 Status fail(StatusCode code, const std::string& name, const std::string& cause) {
-  return {code, "cannot write mesh " + name + ": " + cause};
+  return {code, "cannot write mesh " + hal::escape_text(name) + ": " + cause};
 }
 
 // Explicit byte order, so the files are the same whatever the host's endianness.

@@ -1,12 +1,27 @@
 #include "firmware/run_report.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <cstdlib>
 
 #include <nlohmann/json.hpp>
 #include <sys/resource.h>
 
 namespace sf::fw {
+namespace {
+
+// The double whose shortest decimal is the float's: 0.02f goes into the JSON as 0.02, not as
+// 0.019999999552965164.
+double as_decimal(float value) {
+  char text[32];
+  const auto [end, ec] = std::to_chars(text, text + sizeof text - 1, value);
+  if (ec != std::errc{}) return value;
+  *end = '\0';
+  return std::strtod(text, nullptr);
+}
+
+}  // namespace
 
 TimingSummary summarise(std::vector<double> samples_ms) {
   TimingSummary s;
@@ -61,9 +76,11 @@ std::string run_report_json(const RunRecorder& recorder, const pipe::Pipeline& p
   report["compute_height"] = K.height;
   report["volume"] = {
       {"resolution", {volume.resolution().x(), volume.resolution().y(), volume.resolution().z()}},
-      {"size_m", {volume.config().size_m.x(), volume.config().size_m.y(), volume.config().size_m.z()}},
+      {"size_m",
+       {as_decimal(volume.config().size_m.x()), as_decimal(volume.config().size_m.y()),
+        as_decimal(volume.config().size_m.z())}},
       {"bytes", volume.bytes()},
-      {"truncation_m", volume.truncation()}};
+      {"truncation_m", as_decimal(volume.truncation())}};
   report["frame_ms"] = summary(recorder.frame_ms());
   json stages;
   for (const char* stage : {"preprocess", "track", "integrate", "raycast"}) stages[stage] = summary(recorder.stage_ms(stage));

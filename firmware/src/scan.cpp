@@ -21,6 +21,7 @@
 #include "firmware/mesh_export.hpp"
 #include "firmware/run_report.hpp"
 #include "firmware/sources.hpp"
+#include "hal/quote.hpp"
 #include "pipeline/pipeline.hpp"
 
 namespace sf::fw {
@@ -53,13 +54,29 @@ bool write_trajectory(const std::string& path, const std::vector<TrajectoryLine>
 // Fails fast, before any frame is scanned, where an output could not be written at the end.
 bool check_output_path(const std::string& path, const char* what, std::string& error) {
   if (path.empty()) return true;
+  const std::string cannot = std::string("cannot write ") + what + " " + hal::escape_text(path) + ": ";
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
+    error = cannot + (std::filesystem::is_directory(status) ? "it is a directory" : "not a regular file");
+    return false;
+  }
   const std::filesystem::path parent = std::filesystem::path(path).parent_path();
   const std::string dir = parent.empty() ? "." : parent.string();
   if (access(dir.c_str(), W_OK) != 0) {
-    error = std::string("cannot write ") + what + " " + path + ": " + std::strerror(errno);
+    error = cannot + std::strerror(errno);
     return false;
   }
   return true;
+}
+
+// Where the outputs of a run that failed go: "scan.ply" becomes "scan.partial.ply", so that
+// what was reconstructed is kept but never taken for, or written over, a complete scan.
+std::string partial_path(const std::string& path) {
+  const std::filesystem::path p(path);
+  std::filesystem::path out = p;
+  out.replace_filename(p.stem().string() + ".partial" + p.extension().string());
+  return out.string();
 }
 
 std::string absolute(const std::string& path) {
@@ -101,13 +118,19 @@ int run_scan(const ScanOptions& options) {
   pipe::Intrinsics K;
   if (hal::Status s = sensor->intrinsics(K); !s) return fail(s.message());
   if (!options.intrinsics.empty() && !parse_intrinsics(options.intrinsics, K.fx, K.fy, K.cx, K.cy))
-    return fail("--intrinsics '" + options.intrinsics + "': expected fx,fy,cx,cy with fx and fy positive");
+    return fail("--intrinsics " + hal::quote_text(options.intrinsics) +
+                ": expected fx,fy,cx,cy with fx and fy positive");
+  if (!K.valid()) return fail(hal::escape_text(uri) + ": the source's intrinsics are not valid");
 
   hal::DepthFrame slot;
   slot.allocate(sensor->mode());
   pipe::Pipeline pipeline;
-  if (!pipeline.init(config, K, &error))
-    return fail((options.config_path.empty() ? uri : options.config_path) + ": " + error);
+  if (!pipeline.init(config, K, &error)) {
+    const std::string source = hal::escape_text(uri) + " (" + std::to_string(K.width) + "x" +
+                               std::to_string(K.height) + ")";
+    return fail((options.config_path.empty() ? "built-in config" : hal::escape_text(options.config_path)) + ": " +
+                error + ", for " + source);
+  }
   const auto& volume = pipeline.volume();
   std::printf("scanforge: %s %dx%d -> compute %dx%d, volume %dx%dx%d over %.2fx%.2fx%.2f m, %.1f MiB fixed at start-up\n",
               uri.c_str(), K.width, K.height, config.compute_width, config.compute_height, volume.resolution().x(),
@@ -122,7 +145,7 @@ int run_scan(const ScanOptions& options) {
   std::vector<TrajectoryLine> trajectory;
   trajectory.reserve(expected);
   std::uint64_t allocations = 0;
-  int exit_code = 0;
+  bool read_failed = false;
   const bool trace = std::getenv("SCANFORGE_TRACE") != nullptr;  // one line per frame on stderr
   if (hal::Status s = sensor->start(); !s) return fail(s.message());
   while (options.frames == 0 || recorder.frames() < options.frames) {
@@ -131,7 +154,7 @@ int run_scan(const ScanOptions& options) {
     if (!s) {
       // Keep what was reconstructed so far: write it out, then report the failure.
       std::cerr << "scanforge: " << s.message() << " (stopping after " << recorder.frames() << " frames)\n";
-      exit_code = 1;
+      read_failed = true;
       break;
     }
     pipe::FrameResult result;
@@ -161,21 +184,32 @@ int run_scan(const ScanOptions& options) {
 
   pipe::Mesh mesh;
   pipeline.extract_mesh(mesh);
-  if (!options.mesh_path.empty()) {
-    if (hal::Status written = write_mesh(mesh, options.mesh_path); !written) {
+  const bool empty = mesh.triangles.empty();
+  if (empty && !read_failed) {
+    std::cerr << "scanforge: no surface was reconstructed from " << recorder.frames() << " frames of "
+              << hal::escape_text(uri) << " (" << recorder.tracked()
+              << " tracked): too little valid depth in range, or the scene is outside the volume\n";
+  }
+  // A run that failed keeps what it made, but beside the requested paths, not on them.
+  const bool partial = read_failed || empty;
+  const char* kind = partial ? "partial " : "";
+  const auto output = [&](const std::string& path) { return partial ? partial_path(path) : path; };
+  int exit_code = partial ? 1 : 0;
+  if (!options.mesh_path.empty() && !empty) {
+    if (hal::Status written = write_mesh(mesh, output(options.mesh_path)); !written) {
       std::cerr << "scanforge: " << written.message() << "\n";
       exit_code = 1;
     } else {
-      std::printf("mesh written to %s (%zu vertices, %zu triangles)\n", absolute(options.mesh_path).c_str(),
-                  mesh.vertices.size(), mesh.triangles.size());
+      std::printf("%smesh written to %s (%zu vertices, %zu triangles)\n", kind,
+                  absolute(output(options.mesh_path)).c_str(), mesh.vertices.size(), mesh.triangles.size());
     }
   }
   if (!options.trajectory_path.empty()) {
-    if (!write_trajectory(options.trajectory_path, trajectory, error)) {
+    if (!write_trajectory(output(options.trajectory_path), trajectory, error)) {
       std::cerr << "scanforge: " << error << "\n";
       exit_code = 1;
     } else {
-      std::printf("trajectory written to %s\n", absolute(options.trajectory_path).c_str());
+      std::printf("%strajectory written to %s\n", kind, absolute(output(options.trajectory_path)).c_str());
     }
   }
   if (!options.stats_path.empty()) {
@@ -183,13 +217,13 @@ int run_scan(const ScanOptions& options) {
     facts.allocations_after_init = allocations;
     facts.peak_rss_mib = peak_rss_mib();
     const std::string json = run_report_json(recorder, pipeline, facts);
-    if (!write_file_atomic(options.stats_path, "run report", [&](std::FILE* f) {
+    if (!write_file_atomic(output(options.stats_path), "run report", [&](std::FILE* f) {
           return std::fwrite(json.data(), 1, json.size(), f) == json.size();
         }, error)) {
       std::cerr << "scanforge: " << error << "\n";
       exit_code = 1;
     } else {
-      std::printf("run report written to %s\n", absolute(options.stats_path).c_str());
+      std::printf("%srun report written to %s\n", kind, absolute(output(options.stats_path)).c_str());
     }
   }
   return exit_code;

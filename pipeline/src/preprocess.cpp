@@ -48,37 +48,37 @@ bool check_preprocess_config(const PreprocessConfig& c, int input_width, int inp
   if (input_width <= 0 || input_height <= 0)
     return fail(error, "preprocess: input size %gx%g must be positive", input_width, input_height);
   if (compute_width <= 0 || compute_height <= 0)
-    return fail(error, "preprocess: compute_width x compute_height %gx%g must be positive", compute_width,
+    return fail(error, "compute.width x compute.height %gx%g must be positive", compute_width,
                 compute_height);
   if (input_width % compute_width != 0)
-    return fail(error, "preprocess: compute_width %g does not divide the input width %g (need an integer factor)",
+    return fail(error, "compute.width %g does not divide the input width %g (need an integer factor)",
                 compute_width, input_width);
   if (input_height % compute_height != 0)
     return fail(error,
-                "preprocess: compute_height %g does not divide the input height %g (need an integer factor)",
+                "compute.height %g does not divide the input height %g (need an integer factor)",
                 compute_height, input_height);
   if (!(c.min_depth_m >= 0.0f) || !std::isfinite(c.min_depth_m))
-    return fail(error, "preprocess: min_depth_m %g must be >= 0", c.min_depth_m);
+    return fail(error, "preprocess.min_depth_m %g must be >= 0", c.min_depth_m);
   if (!(c.max_depth_m > c.min_depth_m) || !std::isfinite(c.max_depth_m))
-    return fail(error, "preprocess: max_depth_m %g must be above min_depth_m %g", c.max_depth_m, c.min_depth_m);
+    return fail(error, "preprocess.max_depth_m %g must be above min_depth_m %g", c.max_depth_m, c.min_depth_m);
   if (c.roi_left < 0 || c.roi_top < 0 || c.roi_right < 0 || c.roi_bottom < 0)
-    return fail(error, "preprocess: roi_left/top/right/bottom %g/%g/%g/%g must be >= 0", c.roi_left, c.roi_top,
+    return fail(error, "preprocess.roi_left/top/right/bottom %g/%g/%g/%g must be >= 0", c.roi_left, c.roi_top,
                 c.roi_right, c.roi_bottom);
   if (c.roi_left + c.roi_right >= input_width)
-    return fail(error, "preprocess: roi_left + roi_right (%g) leave nothing of the input width %g",
+    return fail(error, "preprocess.roi_left + roi_right (%g) leave nothing of the input width %g",
                 c.roi_left + c.roi_right, input_width);
   if (c.roi_top + c.roi_bottom >= input_height)
-    return fail(error, "preprocess: roi_top + roi_bottom (%g) leave nothing of the input height %g",
+    return fail(error, "preprocess.roi_top + roi_bottom (%g) leave nothing of the input height %g",
                 c.roi_top + c.roi_bottom, input_height);
   if (c.morph_close_radius < 0)
-    return fail(error, "preprocess: morph_close_radius %g must be >= 0", c.morph_close_radius);
-  if (c.erode_radius < 0) return fail(error, "preprocess: erode_radius %g must be >= 0", c.erode_radius);
+    return fail(error, "preprocess.morph_close_radius %g must be >= 0", c.morph_close_radius);
+  if (c.erode_radius < 0) return fail(error, "preprocess.erode_radius %g must be >= 0", c.erode_radius);
   if (c.bilateral_radius < 0)
-    return fail(error, "preprocess: bilateral_radius %g must be >= 0", c.bilateral_radius);
+    return fail(error, "preprocess.bilateral_radius %g must be >= 0", c.bilateral_radius);
   if (!(c.bilateral_sigma_space_px > 0.0f) || !std::isfinite(c.bilateral_sigma_space_px))
-    return fail(error, "preprocess: bilateral_sigma_space_px %g must be > 0", c.bilateral_sigma_space_px);
+    return fail(error, "preprocess.bilateral_sigma_space_px %g must be > 0", c.bilateral_sigma_space_px);
   if (!(c.bilateral_sigma_depth_m > 0.0f) || !std::isfinite(c.bilateral_sigma_depth_m))
-    return fail(error, "preprocess: bilateral_sigma_depth_m %g must be > 0", c.bilateral_sigma_depth_m);
+    return fail(error, "preprocess.bilateral_sigma_depth_m %g must be > 0", c.bilateral_sigma_depth_m);
   return true;
 }
 

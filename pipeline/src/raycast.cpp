@@ -29,7 +29,6 @@ bool clip_to_box(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, cons
 // The first + to - crossing along one ray, as a distance along the (unit) ray; false if none.
 bool march(const TsdfVolume& volume, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, float t_min,
            float t_max, float far_step, float near_step, float& t_hit) {
-  const float truncation = volume.truncation();
   float t = t_min;
   float previous = 0.0f;
   bool have_previous = false;
@@ -50,8 +49,9 @@ bool march(const TsdfVolume& volume, const Eigen::Vector3f& origin, const Eigen:
     previous = f;
     have_previous = true;
     t_hit = t;  // remembers where the previous sample was taken
-    // Far from the surface (|tsdf| ~ 1) stride by most of the band; near it, in small steps.
-    t += std::max(near_step, std::min(far_step, std::abs(f) * truncation * 0.8f));
+    // |f| * truncation is a lower bound on the distance to the surface: stride that fraction of
+    // it (the whole configured step far away, |f| ~ 1), but never less than near_step.
+    t += std::max(near_step, std::abs(f) * far_step);
   }
   return false;
 }

@@ -63,4 +63,19 @@ inline int count_lines(const std::string& text) {
   return lines;
 }
 
+// ATE RMSE in metres from the TUM benchmark's own tool (../shared/tools/ate.py); -1 if it
+// printed none.
+inline double ate_from_tool(const std::string& truth, const std::string& estimate, const TempDir& dir) {
+  const std::string out = dir / "ate.txt";
+  const std::string command = "python3 " + std::string(SF_SOURCE_DIR) + "/../shared/tools/ate.py " + truth + " " +
+                              estimate + " > " + out;
+  EXPECT_EQ(std::system(command.c_str()), 0) << command;
+  std::ifstream in(out);
+  std::string key;
+  double value = -1;
+  while (in >> key)
+    if (key == "ate_rmse_m") in >> value;
+  return value;
+}
+
 }  // namespace sf::testing

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "run_command.hpp"
 
@@ -61,22 +62,31 @@ void expect_one_line_error(const CommandResult& r, const std::string& needle) {
 
 TEST(CliErrors, MissingDirectoryNamesIt) {
   TempDir dir;
-  const auto r = run_scanforge("scan --source tum:" + (dir / "no-such-dir"), dir);
-  expect_one_line_error(r, "no-such-dir");
+  for (const char* scheme : {"tum:", "folder:"}) {
+    const auto r = run_scanforge("scan --source " + std::string(scheme) + (dir / "no-such-dir"), dir);
+    expect_one_line_error(r, (dir / "no-such-dir") + ": no such directory");
+  }
 }
 
-TEST(CliErrors, CorruptPngNamesTheFileAndKeepsTheFramesBefore) {
+TEST(CliErrors, CorruptPngNamesTheFileAndKeepsTheFramesBeforeAsPartialOutputs) {
   TempDir dir;
   const fs::path seq = copy_clip(dir, 4);
   const fs::path bad = nth_frame(seq, 2);
   std::ofstream(bad, std::ios::binary | std::ios::trunc) << "this is not a PNG file at all";
+  std::ofstream(dir / "m.ply") << "an earlier, complete scan";
   const auto r = run_scanforge("scan --source tum:" + seq.string() + " --mesh " + (dir / "m.ply") +
-                                   " --trajectory " + (dir / "t.txt"),
+                                   " --trajectory " + (dir / "t.txt") + " --stats " + (dir / "s.json"),
                                dir);
   expect_one_line_error(r, bad.filename().string());
-  // What was reconstructed before the bad frame is not lost.
-  EXPECT_TRUE(fs::exists(dir / "m.ply"));
-  EXPECT_EQ(count_lines(read_text(dir / "t.txt")), 1 + 2);  // header + the two good frames
+  // What was reconstructed before the bad frame is not lost, nor taken for a complete scan,
+  // nor written over the earlier one.
+  EXPECT_EQ(read_text(dir / "m.ply"), "an earlier, complete scan");
+  EXPECT_GT(fs::file_size(dir / "m.partial.ply"), 1000u);
+  EXPECT_EQ(count_lines(read_text(dir / "t.partial.txt")), 1 + 2);  // header + the two good frames
+  EXPECT_EQ(nlohmann::json::parse(read_text(dir / "s.partial.json"))["frames"].get<int>(), 2);
+  EXPECT_FALSE(fs::exists(dir / "t.txt"));
+  EXPECT_FALSE(fs::exists(dir / "s.json"));
+  EXPECT_NE(r.out.find("partial mesh written to " + (dir / "m.partial.ply")), std::string::npos) << r.out;
 }
 
 TEST(CliErrors, TruncatedPngNamesTheFile) {
@@ -119,7 +129,28 @@ TEST(CliErrors, UnknownSourceSchemeAndBadIntrinsicsAreNamed) {
   TempDir dir;
   expect_one_line_error(run_scanforge("scan --source kinect2:0", dir), "kinect2:0");
   expect_one_line_error(run_scanforge("scan --frames 1 --intrinsics 1,2,3", dir), "--intrinsics '1,2,3'");
-  expect_one_line_error(run_scanforge("scan --frames 0", dir), "--frames");
+  for (const char* frames : {"0", "-1", "abc", "1.5", "99999999999999999999999"})
+    expect_one_line_error(run_scanforge(std::string("scan --frames ") + frames, dir),
+                          "--frames: must be a positive whole number, got '" + std::string(frames) + "'");
+  for (const char* scale : {"0", "-5000", "nan", "inf", "5k"})
+    expect_one_line_error(run_scanforge(std::string("scan --depth-scale ") + scale, dir),
+                          "--depth-scale: must be a positive number, got '" + std::string(scale) + "'");
+}
+
+TEST(CliErrors, ComputeSizeThatDoesNotDivideTheInputNamesTheKeyAndTheSource) {
+  TempDir dir;
+  std::ofstream(dir / "cw.toml") << "[compute]\nwidth = 300\n";
+  const auto r = run_scanforge("scan --frames 1 --config " + (dir / "cw.toml"), dir);
+  expect_one_line_error(r, "cw.toml: compute.width 300 does not divide the input width 640");
+  EXPECT_NE(r.err.find("synthetic:"), std::string::npos) << r.err;
+}
+
+TEST(CliErrors, ControlCharactersInPathsAreEscapedSoTheErrorStaysOneLine) {
+  TempDir dir;
+  expect_one_line_error(run_scanforge("scan --mesh '" + (dir / "no\ndir/x.ply") + "'", dir), "no\\ndir/x.ply");
+  expect_one_line_error(run_scanforge("scan --config '" + (dir / "no\nfile.toml") + "'", dir),
+                        "no\\nfile.toml");
+  expect_one_line_error(run_scanforge("scan --source 'folder:" + (dir / "a\tb") + "'", dir), "a\\tb");
 }
 
 TEST(CliErrors, UnwritableOutputsAreNamedBeforeAnyFrameIsScanned) {
@@ -131,6 +162,14 @@ TEST(CliErrors, UnwritableOutputsAreNamedBeforeAnyFrameIsScanned) {
   expect_one_line_error(r, "missing-dir/t.txt");
   r = run_scanforge("scan --mesh " + (dir / "m.xyz"), dir);
   expect_one_line_error(r, ".xyz");
+  EXPECT_EQ(r.out, "");
+  // A directory where a file should go, or a device: refused up front, never renamed over.
+  fs::create_directories(dir / "d.ply");
+  r = run_scanforge("scan --mesh " + (dir / "d.ply"), dir);
+  expect_one_line_error(r, "d.ply: it is a directory");
+  EXPECT_EQ(r.out, "");
+  r = run_scanforge("scan --frames 1 --stats /dev/null", dir);
+  expect_one_line_error(r, "/dev/null: not a regular file");
   EXPECT_EQ(r.out, "");
 }
 

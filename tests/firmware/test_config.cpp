@@ -72,6 +72,7 @@ TEST(Config, BadInputGivesOneLineNamingTheFileAndKey) {
       {"[volume]\ntruncation_m = 0.001\n", "volume.truncation_m = 0.001 is smaller than one voxel"},
       {"[volume]\nresolution = 1024\n", "t.toml: volume.resolution 1024x1024x1024 needs 3072 MiB, over the 1024 MiB limit"},
       {"[icp\n", "t.toml:1:"},
+      {"[icp]\niterations = [4, 5, 0]\n", "t.toml: icp.iterations: the last (finest) level needs at least 1"},
   };
   for (const BadCase& c : cases) {
     pipe::PipelineConfig config;
@@ -88,6 +89,16 @@ TEST(Config, ADirectoryIsNotAConfig) {
   std::string error;
   EXPECT_FALSE(load_config(SF_SOURCE_DIR, c, error));
   EXPECT_NE(error.find("not a regular file"), std::string::npos) << error;
+}
+
+TEST(Config, ControlCharactersInTheFileNameAreEscaped) {
+  pipe::PipelineConfig c;
+  std::string error;
+  EXPECT_FALSE(load_config("/no/such\ndir/x.toml", c, error));
+  EXPECT_NE(error.find("/no/such\\ndir/x.toml"), std::string::npos) << error;
+  EXPECT_EQ(error.find('\n'), std::string::npos) << error;
+  EXPECT_FALSE(parse_config("[icp]\nbogus = 1\n", "a\tb.toml", c, error));
+  EXPECT_EQ(error.rfind("a\\tb.toml: unknown key", 0), 0u) << error;
 }
 
 TEST(Config, MissingFileIsNamed) {

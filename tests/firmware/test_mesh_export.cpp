@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <Eigen/Geometry>
@@ -198,6 +199,35 @@ TEST_F(MeshExport, OverwritesAnExistingTarget) {
   ASSERT_TRUE(write_mesh(make_mesh(), path("m.stl")).is_ok());
   EXPECT_EQ(read_all(path("m.stl")).size(), 84 + 50 * make_mesh().triangles.size());
   EXPECT_EQ(entries(), std::vector<std::string>{"m.stl"}) << "no temporary file may be left";
+}
+
+TEST_F(MeshExport, NewFileGetsTheUmaskModeAndAReplacedFileKeepsItsMode) {
+  const mode_t old_mask = umask(027);
+  const hal::Status fresh = write_mesh(make_mesh(), path("new.ply"));
+  umask(old_mask);
+  ASSERT_TRUE(fresh.is_ok()) << fresh.message();
+  struct stat st {};
+  ASSERT_EQ(stat(path("new.ply").c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0640u);
+
+  { std::ofstream(path("kept.ply")) << "old"; }
+  ASSERT_EQ(chmod(path("kept.ply").c_str(), 0604), 0);
+  ASSERT_TRUE(write_mesh(make_mesh(), path("kept.ply")).is_ok());
+  ASSERT_EQ(stat(path("kept.ply").c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0604u);
+  EXPECT_GT(st.st_size, 3);
+}
+
+TEST_F(MeshExport, SymlinkIsWrittenThroughNotReplaced) {
+  std::filesystem::create_directories(path("store"));
+  { std::ofstream(path("store/m.stl")) << "old"; }
+  std::filesystem::create_symlink("store/m.stl", path("latest.stl"));
+  ASSERT_TRUE(write_mesh(make_mesh(), path("latest.stl")).is_ok());
+  EXPECT_TRUE(std::filesystem::is_symlink(path("latest.stl")));
+  EXPECT_EQ(read_all(path("store/m.stl")).size(), 84 + 50 * make_mesh().triangles.size());
+  std::vector<std::string> stored;
+  for (const auto& e : fs::directory_iterator(path("store"))) stored.push_back(e.path().filename().string());
+  EXPECT_EQ(stored, std::vector<std::string>{"m.stl"}) << "no temporary file may be left";
 }
 
 // Caps the size of files this process may write, so that a write fails half-way as on a full

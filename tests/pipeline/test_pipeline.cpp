@@ -52,6 +52,18 @@ TEST(Pipeline, BlankFirstFramesDoNotStartTheModel) {
   EXPECT_EQ(f.pipeline.frames_integrated(), 2u);
 }
 
+TEST(Pipeline, BlankFirstFrameDoesNotStartTheModelEvenWithNoInlierMinimum) {
+  PipelineFixture f;
+  f.config.icp.min_inlier_fraction = 0.0f;
+  std::string error;
+  ASSERT_TRUE(f.pipeline.init(f.config, f.K, &error)) << error;
+  f.depth_mm.fill(0);
+  const FrameResult blank = f.pipeline.process(f.depth_mm.view());
+  EXPECT_EQ(blank.track.state, TrackingState::lost);
+  EXPECT_FALSE(blank.integrated);
+  EXPECT_EQ(f.pipeline.frames_integrated(), 0u);
+}
+
 TEST(Pipeline, TracksASlowPanOfTheAnalyticScene) {
   PipelineFixture f;
   Pose truth = Pose::Identity();

@@ -392,9 +392,9 @@ TEST(Preprocessor, InitRejectsNonIntegerFactorNamingTheField) {
   Preprocessor pre;
   std::string error;
   EXPECT_FALSE(pre.init(PreprocessConfig{}, 640, 480, 300, 240, &error));
-  EXPECT_NE(error.find("compute_width"), std::string::npos) << error;
+  EXPECT_NE(error.find("compute.width"), std::string::npos) << error;
   EXPECT_FALSE(pre.init(PreprocessConfig{}, 640, 480, 320, 200, &error));
-  EXPECT_NE(error.find("compute_height"), std::string::npos) << error;
+  EXPECT_NE(error.find("compute.height"), std::string::npos) << error;
   EXPECT_TRUE(pre.init(PreprocessConfig{}, 640, 480, 320, 240, &error)) << error;
   EXPECT_EQ(pre.compute_width(), 320);
   EXPECT_EQ(pre.compute_height(), 240);

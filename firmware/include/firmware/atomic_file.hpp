@@ -1,7 +1,8 @@
 #pragma once
 // Atomic file output: the content goes to a temporary file beside the target, is flushed to
 // disk, and only then renamed over it. A failed write (disk full, say) leaves any earlier
-// file intact and no temporary behind.
+// file intact and no temporary behind. A new file gets the umask's mode, a replaced one keeps
+// its mode, and a symlink is written through, to the file it points at.
 #include <cstdio>
 #include <functional>
 #include <string>

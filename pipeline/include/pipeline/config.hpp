@@ -46,7 +46,9 @@ struct VolumeConfig {
 };
 
 struct RaycastConfig {
-  float step_fraction_of_truncation = 0.8f;  // march step while far from the surface
+  // March step: this fraction of |tsdf| * truncation, the distance to the surface the TSDF
+  // promises (the whole band far from it); never below half a voxel.
+  float step_fraction_of_truncation = 0.8f;
 };
 
 struct PipelineConfig {
