@@ -60,6 +60,7 @@ sf_fuzz_instrumented_copy(sf_hal sf_fuzz_hal)
 
 add_library(sf_fuzz_config STATIC ${PROJECT_SOURCE_DIR}/firmware/src/config.cpp)
 target_include_directories(sf_fuzz_config PUBLIC ${PROJECT_SOURCE_DIR}/firmware/include
+                           PRIVATE ${PROJECT_SOURCE_DIR}/hal/include  # hal/quote.hpp, header only
                            PRIVATE $<TARGET_PROPERTY:PkgConfig::TOMLPP,INTERFACE_INCLUDE_DIRECTORIES>)
 target_compile_definitions(sf_fuzz_config PRIVATE TOML_HEADER_ONLY=1)
 target_compile_options(sf_fuzz_config PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/toml_asserts_off.hpp)
