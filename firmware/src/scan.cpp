@@ -133,7 +133,7 @@ int run_scan(const ScanOptions& options) {
   }
   const auto& volume = pipeline.volume();
   std::printf("scanforge: %s %dx%d -> compute %dx%d, volume %dx%dx%d over %.2fx%.2fx%.2f m, %.1f MiB fixed at start-up\n",
-              uri.c_str(), K.width, K.height, config.compute_width, config.compute_height, volume.resolution().x(),
+              hal::escape_text(uri).c_str(), K.width, K.height, config.compute_width, config.compute_height, volume.resolution().x(),
               volume.resolution().y(), volume.resolution().z(), volume.config().size_m.x(), volume.config().size_m.y(),
               volume.config().size_m.z(), static_cast<double>(pipeline.memory_bytes()) / (1024.0 * 1024.0));
 
@@ -152,7 +152,7 @@ int run_scan(const ScanOptions& options) {
     hal::Status s = sensor->read(slot);
     if (s.code() == hal::StatusCode::end_of_stream) break;
     if (!s) {
-      // Keep what was reconstructed so far: write it out, then report the failure.
+      // Reported now; what was reconstructed so far is still written, as partial outputs.
       std::cerr << "scanforge: " << s.message() << " (stopping after " << recorder.frames() << " frames)\n";
       read_failed = true;
       break;
