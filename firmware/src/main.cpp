@@ -2,8 +2,10 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <iostream>
 #include <system_error>
+#include <utility>
 #include <new>
 #include <vector>
 
@@ -72,6 +74,20 @@ int main(int argc, char** argv) {
 
   app.add_subcommand("devices", "list the sensors found on every enabled backend");
 
+  // CLI11 would answer a subcommand it does not know with "A subcommand is required".
+  if (argc > 1 && argv[1][0] != '-') {
+    std::string known;
+    bool found = false;
+    for (const CLI::App* sub : std::as_const(app).get_subcommands(std::function<bool(const CLI::App*)>{})) {
+      found = found || sub->get_name() == argv[1];
+      known += (known.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!found) {
+      std::cerr << "scanforge: unknown subcommand " << sf::hal::quote_text(argv[1]) << " (this build has " << known
+                << "; see scanforge --help)\n";
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -137,6 +137,14 @@ TEST(CliErrors, UnknownSourceSchemeAndBadIntrinsicsAreNamed) {
                           "--depth-scale: must be a positive number, got '" + std::string(scale) + "'");
 }
 
+TEST(CliErrors, UnknownSubcommandIsNamedWithTheKnownOnes) {
+  TempDir dir;
+  const auto r = run_scanforge("bench --source synthetic:tabletop", dir);
+  expect_one_line_error(r, "unknown subcommand 'bench' (this build has scan, devices");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(run_scanforge("", dir).exit_code, 2);
+}
+
 TEST(CliErrors, ComputeSizeThatDoesNotDivideTheInputNamesTheKeyAndTheSource) {
   TempDir dir;
   std::ofstream(dir / "cw.toml") << "[compute]\nwidth = 300\n";
