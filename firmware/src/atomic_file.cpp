@@ -13,15 +13,6 @@
 namespace sf::fw {
 namespace {
 
-// Where the bytes really go: through a symlink to its target, so that renaming over the path
-// replaces the file the link points at, not the link.
-std::string resolved_target(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_symlink(path, ec)) return path;
-  const std::filesystem::path target = std::filesystem::weakly_canonical(path, ec);
-  return ec ? path : target.string();
-}
-
 std::string directory_of(const std::string& path) {
   const std::string::size_type slash = path.find_last_of('/');
   return slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
@@ -36,7 +27,7 @@ int create_temporary(const std::string& target, std::string& temp_name) {
     temp_name = target + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(attempt);
     const int fd = ::open(temp_name.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (fd >= 0) {
-      if (replacing) (void)::fchmod(fd, existing.st_mode & 07777);
+      if (replacing) (void)::fchmod(fd, existing.st_mode & 0777);  // not setuid/setgid/sticky
       return fd;
     }
     if (errno != EEXIST) return -1;
@@ -47,13 +38,27 @@ int create_temporary(const std::string& target, std::string& temp_name) {
 
 }  // namespace
 
+std::string output_target(const std::string& path) {
+  namespace fs = std::filesystem;
+  fs::path current = path;
+  for (int hop = 0; hop < 40; ++hop) {  // 40: the kernel's own limit on nested links
+    std::error_code ec;
+    if (!fs::is_symlink(fs::symlink_status(current, ec))) return current.string();
+    const fs::path target = fs::read_symlink(current, ec);
+    if (ec) return current.string();
+    current = target.is_absolute() ? target : current.parent_path() / target;  // relative to the link
+  }
+  return current.string();
+}
+
 bool write_file_atomic(const std::string& path, const char* what,
                        const std::function<bool(std::FILE*)>& writer, std::string& error) {
+  const std::string target = output_target(path);
   auto fail = [&](int err) {
-    error = std::string("cannot write ") + what + " " + hal::escape_text(path) + ": " + std::strerror(err);
+    const std::string via = target == path ? "" : " (-> " + hal::escape_text(target) + ")";
+    error = std::string("cannot write ") + what + " " + hal::escape_text(path) + via + ": " + std::strerror(err);
     return false;
   };
-  const std::string target = resolved_target(path);
   std::string temp;
   const int fd = create_temporary(target, temp);
   if (fd < 0) return fail(errno);
@@ -65,7 +70,14 @@ bool write_file_atomic(const std::string& path, const char* what,
     return fail(err);
   }
   errno = 0;
-  bool ok = writer(file) && std::fflush(file) == 0 && fsync(fileno(file)) == 0;
+  bool ok = false;
+  try {
+    ok = writer(file) && std::fflush(file) == 0 && fsync(fileno(file)) == 0;
+  } catch (...) {  // out of memory, say: no temporary may be left behind
+    std::fclose(file);
+    unlink(temp.c_str());
+    throw;
+  }
   int err = errno != 0 ? errno : EIO;
   if (std::fclose(file) != 0 && ok) {
     ok = false;

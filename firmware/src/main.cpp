@@ -4,9 +4,9 @@
 #include <cstdint>
 #include <functional>
 #include <iostream>
+#include <new>
 #include <system_error>
 #include <utility>
-#include <new>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -23,7 +23,7 @@ const CLI::Validator kPositiveInteger(
       std::uint64_t value = 0;
       const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
       if (text.empty() || ec != std::errc{} || end != text.data() + text.size() || value == 0)
-        return "must be a positive whole number, got " + sf::hal::quote_text(text);
+        return "must be a positive whole number, got '" + text + "'";  // escaped where printed
       return {};
     },
     "N>0");
@@ -34,7 +34,7 @@ const CLI::Validator kPositiveNumber(
       const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
       if (text.empty() || ec != std::errc{} || end != text.data() + text.size() || !std::isfinite(value) ||
           value <= 0)
-        return "must be a positive number, got " + sf::hal::quote_text(text);
+        return "must be a positive number, got '" + text + "'";
       return {};
     },
     "S>0");

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <cstdlib>
 
 #include <nlohmann/json.hpp>
 #include <sys/resource.h>
@@ -15,10 +14,10 @@ namespace {
 // 0.019999999552965164.
 double as_decimal(float value) {
   char text[32];
-  const auto [end, ec] = std::to_chars(text, text + sizeof text - 1, value);
-  if (ec != std::errc{}) return value;
-  *end = '\0';
-  return std::strtod(text, nullptr);
+  const auto [end, ec] = std::to_chars(text, text + sizeof text, value);
+  double out = value;
+  if (ec == std::errc{}) std::from_chars(text, end, out);  // from_chars, unlike strtod, ignores the locale
+  return out;
 }
 
 }  // namespace
@@ -89,6 +88,7 @@ std::string run_report_json(const RunRecorder& recorder, const pipe::Pipeline& p
   report["peak_rss_mib"] = facts.peak_rss_mib;
   report["pipeline_bytes"] = pipeline.memory_bytes();
   report["kernels"] = facts.kernels;
+  report["partial"] = facts.partial;
   return report.dump(2) + "\n";
 }
 

@@ -54,14 +54,16 @@ bool write_trajectory(const std::string& path, const std::vector<TrajectoryLine>
 // Fails fast, before any frame is scanned, where an output could not be written at the end.
 bool check_output_path(const std::string& path, const char* what, std::string& error) {
   if (path.empty()) return true;
-  const std::string cannot = std::string("cannot write ") + what + " " + hal::escape_text(path) + ": ";
+  const std::string target = output_target(path);  // through symlinks, as the write will go
+  const std::string via = target == path ? "" : " (-> " + hal::escape_text(target) + ")";
+  const std::string cannot = std::string("cannot write ") + what + " " + hal::escape_text(path) + via + ": ";
   std::error_code ec;
-  const auto status = std::filesystem::status(path, ec);
+  const auto status = std::filesystem::status(target, ec);
   if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {
     error = cannot + (std::filesystem::is_directory(status) ? "it is a directory" : "not a regular file");
     return false;
   }
-  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  const std::filesystem::path parent = std::filesystem::path(target).parent_path();
   const std::string dir = parent.empty() ? "." : parent.string();
   if (access(dir.c_str(), W_OK) != 0) {
     error = cannot + std::strerror(errno);
@@ -92,7 +94,9 @@ bool parse_intrinsics(const std::string& text, float& fx, float& fy, float& cx, 
   char c1 = 0, c2 = 0, c3 = 0;
   if (!(in >> fx >> c1 >> fy >> c2 >> cx >> c3 >> cy) || c1 != ',' || c2 != ',' || c3 != ',') return false;
   in >> std::ws;
-  return in.eof() && fx > 0 && fy > 0;
+  // Normal, not just positive: a subnormal focal length makes 1/f infinite.
+  return in.eof() && std::isnormal(fx) && fx > 0 && std::isnormal(fy) && fy > 0 && std::isfinite(cx) &&
+         std::isfinite(cy);
 }
 
 int run_scan(const ScanOptions& options) {
@@ -132,10 +136,13 @@ int run_scan(const ScanOptions& options) {
                 error + ", for " + source);
   }
   const auto& volume = pipeline.volume();
-  std::printf("scanforge: %s %dx%d -> compute %dx%d, volume %dx%dx%d over %.2fx%.2fx%.2f m, %.1f MiB fixed at start-up\n",
-              hal::escape_text(uri).c_str(), K.width, K.height, config.compute_width, config.compute_height, volume.resolution().x(),
-              volume.resolution().y(), volume.resolution().z(), volume.config().size_m.x(), volume.config().size_m.y(),
-              volume.config().size_m.z(), static_cast<double>(pipeline.memory_bytes()) / (1024.0 * 1024.0));
+  const Eigen::Vector3i& cells = volume.resolution();
+  const Eigen::Vector3f& size = volume.config().size_m;
+  std::printf("scanforge: %s %dx%d -> compute %dx%d, volume %dx%dx%d over %.2fx%.2fx%.2f m, "
+              "%.1f MiB fixed at start-up\n",
+              hal::escape_text(uri).c_str(), K.width, K.height, config.compute_width, config.compute_height,
+              cells.x(), cells.y(), cells.z(), size.x(), size.y(), size.z(),
+              static_cast<double>(pipeline.memory_bytes()) / (1024.0 * 1024.0));
 
   // Room for an hour at 30 fps up front; a longer run grows these outside the counted scope.
   constexpr std::size_t kReservedFrames = 108000;
@@ -190,41 +197,45 @@ int run_scan(const ScanOptions& options) {
               << hal::escape_text(uri) << " (" << recorder.tracked()
               << " tracked): too little valid depth in range, or the scene is outside the volume\n";
   }
-  // A run that failed keeps what it made, but beside the requested paths, not on them.
-  const bool partial = read_failed || empty;
-  const char* kind = partial ? "partial " : "";
-  const auto output = [&](const std::string& path) { return partial ? partial_path(path) : path; };
+  // A run that failed keeps what it made, but beside the requested paths, not on them. The
+  // mesh goes first: when it cannot be written, the trajectory and report beside it would
+  // describe a scan that is not there, so they become partial too.
+  bool partial = read_failed || empty;
   int exit_code = partial ? 1 : 0;
-  if (!options.mesh_path.empty() && !empty) {
-    if (hal::Status written = write_mesh(mesh, output(options.mesh_path)); !written) {
-      std::cerr << "scanforge: " << written.message() << "\n";
+  const auto target = [&](const std::string& path) { return partial ? partial_path(path) : path; };
+  const auto report = [&](bool ok, const std::string& what, const std::string& path, const std::string& detail) {
+    if (!ok) {
+      std::cerr << "scanforge: " << error << "\n";  // one line per failed output
       exit_code = 1;
     } else {
-      std::printf("%smesh written to %s (%zu vertices, %zu triangles)\n", kind,
-                  absolute(output(options.mesh_path)).c_str(), mesh.vertices.size(), mesh.triangles.size());
+      std::printf("%s%s written to %s%s\n", partial ? "partial " : "", what.c_str(),
+                  hal::escape_text(absolute(path)).c_str(), detail.c_str());
     }
+    return ok;
+  };
+  if (!options.mesh_path.empty() && !empty) {
+    const std::string path = target(options.mesh_path);
+    const hal::Status written = write_mesh(mesh, path);
+    error = written.message();
+    const std::string counts = " (" + std::to_string(mesh.vertices.size()) + " vertices, " +
+                               std::to_string(mesh.triangles.size()) + " triangles)";
+    if (!report(written.is_ok(), "mesh", path, counts)) partial = true;
   }
   if (!options.trajectory_path.empty()) {
-    if (!write_trajectory(output(options.trajectory_path), trajectory, error)) {
-      std::cerr << "scanforge: " << error << "\n";
-      exit_code = 1;
-    } else {
-      std::printf("%strajectory written to %s\n", kind, absolute(output(options.trajectory_path)).c_str());
-    }
+    const std::string path = target(options.trajectory_path);
+    report(write_trajectory(path, trajectory, error), "trajectory", path, "");
   }
   if (!options.stats_path.empty()) {
     RunFacts facts;
     facts.allocations_after_init = allocations;
     facts.peak_rss_mib = peak_rss_mib();
+    facts.partial = partial;
     const std::string json = run_report_json(recorder, pipeline, facts);
-    if (!write_file_atomic(output(options.stats_path), "run report", [&](std::FILE* f) {
-          return std::fwrite(json.data(), 1, json.size(), f) == json.size();
-        }, error)) {
-      std::cerr << "scanforge: " << error << "\n";
-      exit_code = 1;
-    } else {
-      std::printf("%srun report written to %s\n", kind, absolute(output(options.stats_path)).c_str());
-    }
+    const std::string path = target(options.stats_path);
+    report(write_file_atomic(path, "run report", [&](std::FILE* f) {
+             return std::fwrite(json.data(), 1, json.size(), f) == json.size();
+           }, error),
+           "run report", path, "");
   }
   return exit_code;
 }

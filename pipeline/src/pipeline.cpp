@@ -74,7 +74,8 @@ FrameResult Pipeline::process(DepthView depth_mm) {
     for (std::size_t i = 0; i < vertices.size(); ++i) valid += is_valid(vertices.data()[i]);
     result.track.valid_pixels = valid;
     result.track.T_volume_from_cam = T_volume_from_cam_;
-    if (valid > 0 && static_cast<float>(valid) >= config_.icp.min_inlier_fraction * static_cast<float>(vertices.size())) {
+    const float needed = config_.icp.min_inlier_fraction * static_cast<float>(vertices.size());
+    if (valid > 0 && static_cast<float>(valid) >= needed) {
       result.track.state = TrackingState::ok;
       result.track.reason = "first frame";
     } else {

@@ -49,8 +49,9 @@ bool march(const TsdfVolume& volume, const Eigen::Vector3f& origin, const Eigen:
     previous = f;
     have_previous = true;
     t_hit = t;  // remembers where the previous sample was taken
-    // |f| * truncation is a lower bound on the distance to the surface: stride that fraction of
-    // it (the whole configured step far away, |f| ~ 1), but never less than near_step.
+    // |f| * truncation approximates the distance to the surface (a projective TSDF measures it
+    // along camera rays, so it is no strict bound): stride a fraction of it, never less than
+    // near_step. Far from any surface (|f| = 1) that is the whole configured step.
     t += std::max(near_step, std::abs(f) * far_step);
   }
   return false;

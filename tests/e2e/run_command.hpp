@@ -44,11 +44,14 @@ class TempDir {
   std::filesystem::path path_;
 };
 
-// args are appended to the binary's path as they are (quote them yourself).
-inline CommandResult run_scanforge(const std::string& args, const TempDir& dir) {
+// Runs in dir, so that default outputs (scan.ply) land there, never in the source tree. args
+// are appended to the binary's path as they are (quote them yourself); prefix goes before
+// everything, for shell set-up such as ulimit.
+inline CommandResult run_scanforge(const std::string& args, const TempDir& dir, const std::string& prefix = "") {
   const std::string out = dir / "stdout.txt";
   const std::string err = dir / "stderr.txt";
-  const std::string command = std::string(SF_SCANFORGE_BIN) + " " + args + " >" + out + " 2>" + err;
+  const std::string command = prefix + "cd '" + dir.path().string() + "' && " + std::string(SF_SCANFORGE_BIN) + " " +
+                              args + " >" + out + " 2>" + err;
   const int status = std::system(command.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

@@ -89,6 +89,22 @@ TEST(CliErrors, CorruptPngNamesTheFileAndKeepsTheFramesBeforeAsPartialOutputs) {
   EXPECT_NE(r.out.find("partial mesh written to " + (dir / "m.partial.ply")), std::string::npos) << r.out;
 }
 
+TEST(CliErrors, MeshThatCannotBeWrittenMakesTheTrajectoryAndReportPartial) {
+  TempDir dir;
+  const fs::path seq = copy_clip(dir, 3);
+  // Files over 8 KiB fail with EFBIG (SIGXFSZ ignored): the mesh does, the other two fit.
+  const auto r = run_scanforge("scan --source tum:" + seq.string() + " --mesh " + (dir / "m.ply") +
+                                   " --trajectory " + (dir / "t.txt") + " --stats " + (dir / "s.json"),
+                               dir, "trap '' XFSZ; ulimit -f 16; ");
+  expect_one_line_error(r, "cannot write mesh " + (dir / "m.ply"));
+  EXPECT_FALSE(fs::exists(dir / "m.ply"));
+  EXPECT_FALSE(fs::exists(dir / "t.txt")) << "a trajectory beside no mesh";
+  EXPECT_EQ(count_lines(read_text(dir / "t.partial.txt")), 1 + 3);
+  const auto report = nlohmann::json::parse(read_text(dir / "s.partial.json"));
+  EXPECT_EQ(report["partial"].get<bool>(), true);
+  EXPECT_EQ(report["frames"].get<int>(), 3);
+}
+
 TEST(CliErrors, TruncatedPngNamesTheFile) {
   TempDir dir;
   const fs::path seq = copy_clip(dir, 3);
@@ -129,6 +145,10 @@ TEST(CliErrors, UnknownSourceSchemeAndBadIntrinsicsAreNamed) {
   TempDir dir;
   expect_one_line_error(run_scanforge("scan --source kinect2:0", dir), "kinect2:0");
   expect_one_line_error(run_scanforge("scan --frames 1 --intrinsics 1,2,3", dir), "--intrinsics '1,2,3'");
+  // A subnormal focal length is positive, but 1/f is infinite.
+  expect_one_line_error(run_scanforge("scan --frames 1 --intrinsics 1e-45,525,319.5,239.5", dir),
+                        "--intrinsics '1e-45,525,319.5,239.5': expected");
+  expect_one_line_error(run_scanforge("scan --frames '1\n2'", dir), "got '1\\n2'");
   for (const char* frames : {"0", "-1", "abc", "1.5", "99999999999999999999999"})
     expect_one_line_error(run_scanforge(std::string("scan --frames ") + frames, dir),
                           "--frames: must be a positive whole number, got '" + std::string(frames) + "'");
@@ -175,6 +195,11 @@ TEST(CliErrors, UnwritableOutputsAreNamedBeforeAnyFrameIsScanned) {
   fs::create_directories(dir / "d.ply");
   r = run_scanforge("scan --mesh " + (dir / "d.ply"), dir);
   expect_one_line_error(r, "d.ply: it is a directory");
+  EXPECT_EQ(r.out, "");
+  // Through a symlink, the directory that counts is the target's.
+  fs::create_symlink(dir / "gone/m.ply", dir / "link.ply");
+  r = run_scanforge("scan --mesh " + (dir / "link.ply"), dir);
+  expect_one_line_error(r, "link.ply (-> " + (dir / "gone/m.ply") + "): No such file or directory");
   EXPECT_EQ(r.out, "");
   r = run_scanforge("scan --frames 1 --stats /dev/null", dir);
   expect_one_line_error(r, "/dev/null: not a regular file");

@@ -20,6 +20,8 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "firmware/atomic_file.hpp"
+
 namespace sf::fw {
 namespace {
 
@@ -228,6 +230,16 @@ TEST_F(MeshExport, SymlinkIsWrittenThroughNotReplaced) {
   std::vector<std::string> stored;
   for (const auto& e : fs::directory_iterator(path("store"))) stored.push_back(e.path().filename().string());
   EXPECT_EQ(stored, std::vector<std::string>{"m.stl"}) << "no temporary file may be left";
+}
+
+TEST_F(MeshExport, DanglingSymlinkIsWrittenThroughToItsTarget) {
+  std::filesystem::create_directories(path("store"));
+  std::filesystem::create_symlink("store/new.ply", path("next.ply"));  // relative, to a file not made yet
+  ASSERT_TRUE(write_mesh(make_mesh(), path("next.ply")).is_ok());
+  EXPECT_TRUE(std::filesystem::is_symlink(path("next.ply")));
+  EXPECT_TRUE(std::filesystem::is_regular_file(path("store/new.ply")));
+  EXPECT_EQ(output_target(path("next.ply")), path("store/new.ply"));
+  EXPECT_EQ(output_target(path("plain.ply")), path("plain.ply"));
 }
 
 // Caps the size of files this process may write, so that a write fails half-way as on a full

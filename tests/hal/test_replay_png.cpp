@@ -16,7 +16,7 @@ using testing::TempDir;
 constexpr int kW = 9;  // odd sizes catch stride and row-pointer mistakes
 constexpr int kH = 7;
 
-// tests/fuzz/crashes/png_depth/text_chunk_declares_1gb.png: the signature, IHDR (5x2, 16-bit
+// tests/fuzz/corpus/png_depth/fixed_text_chunk_declares_1gb.png: the signature, IHDR (5x2, 16-bit
 // grey), then a tEXt chunk that declares 0x43500019 bytes (1.1 GB) and holds 23.
 constexpr std::uint8_t kTextDeclares1Gb[] = {
     0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a, 0x00, 0x00, 0x00, 0x0d, 0x49, 0x48, 0x44, 0x52,

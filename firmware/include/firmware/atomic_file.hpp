@@ -9,6 +9,10 @@
 
 namespace sf::fw {
 
+// The file that writing `path` replaces: path itself, or the end of the chain of symlinks it
+// starts (relative links resolved from the link's own directory), whether or not it exists.
+std::string output_target(const std::string& path);
+
 // writer returns false on a failed write; errno then tells why. what names the kind of file
 // in messages ("mesh", "trajectory"). On failure, error is one line naming the path.
 bool write_file_atomic(const std::string& path, const char* what,

@@ -39,6 +39,7 @@ struct RunFacts {
   std::uint64_t allocations_after_init = 0;
   double peak_rss_mib = 0;
   const char* kernels = "float-ref";
+  bool partial = false;  // the run failed; its outputs are NAME.partial.EXT
 };
 
 // The report as JSON text (keys as in CONTRACTS.md, plus extras).
