@@ -1,43 +1,33 @@
 // scanforge: the board binary. Subcommands follow CONTRACTS.md.
-#include <charconv>
-#include <cmath>
-#include <cstdint>
 #include <functional>
 #include <iostream>
 #include <new>
-#include <system_error>
+#include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
+#include "firmware/cli_args.hpp"
 #include "firmware/scan.hpp"
 #include "firmware/sources.hpp"
 #include "hal/quote.hpp"
 
 namespace {
 
-// CLI11's own range checks quote the whole double range; these say what is wanted.
-const CLI::Validator kPositiveInteger(
-    [](std::string& text) -> std::string {
-      std::uint64_t value = 0;
-      const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-      if (text.empty() || ec != std::errc{} || end != text.data() + text.size() || value == 0)
-        return "must be a positive whole number, got '" + text + "'";  // escaped where printed
-      return {};
-    },
-    "N>0");
-
-const CLI::Validator kPositiveNumber(
-    [](std::string& text) -> std::string {
-      double value = 0;
-      const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-      if (text.empty() || ec != std::errc{} || end != text.data() + text.size() || !std::isfinite(value) ||
-          value <= 0)
-        return "must be a positive number, got '" + text + "'";
-      return {};
-    },
-    "S>0");
+// CLI11's own range checks quote the whole double range; these say what is wanted. The text
+// is quoted raw: main() escapes CLI11's whole message once.
+template <typename T>
+CLI::Validator strict(std::string (*parse)(std::string_view, T&), const char* name) {
+  return CLI::Validator(
+      [parse](std::string& text) -> std::string {
+        T value{};
+        const std::string expected = parse(text, value);
+        return expected.empty() ? std::string{} : expected + ", got '" + text + "'";
+      },
+      name);
+}
 
 int run_devices() {
   std::vector<sf::hal::SensorInfo> devices;
@@ -63,10 +53,10 @@ int main(int argc, char** argv) {
   CLI::App* scan_cmd = app.add_subcommand("scan", "run the full pipeline on one source and write the results");
   scan_cmd->add_option("--source", scan.source,
                        "synthetic:NAME | tum:DIR | folder:DIR (default: the built-in synthetic scene)");
-  scan_cmd->add_option("--frames", scan.frames, "stop after N frames (default: all)")->check(kPositiveInteger);
+  scan_cmd->add_option("--frames", scan.frames, "stop after N frames (default: all)")->check(strict(sf::fw::parse_positive_integer, "N>0"));
   scan_cmd->add_option("--intrinsics", scan.intrinsics, "fx,fy,cx,cy override, pixels at the source resolution");
   scan_cmd->add_option("--depth-scale", scan.depth_scale, "raw units per metre for image-file sources (TUM: 5000)")
-      ->check(kPositiveNumber);
+      ->check(strict(sf::fw::parse_positive_number, "S>0"));
   scan_cmd->add_option("--config", scan.config_path, "TOML pipeline configuration (see config/default.toml)");
   scan_cmd->add_option("--mesh", scan.mesh_path, "mesh output: .ply, .stl or .obj")->capture_default_str();
   scan_cmd->add_option("--trajectory", scan.trajectory_path, "camera poses, TUM format, one line per frame");

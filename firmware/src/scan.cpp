@@ -17,6 +17,7 @@
 
 #include "firmware/allocation_counter.hpp"
 #include "firmware/atomic_file.hpp"
+#include "firmware/cli_args.hpp"
 #include "firmware/config.hpp"
 #include "firmware/mesh_export.hpp"
 #include "firmware/run_report.hpp"
@@ -89,16 +90,6 @@ std::string absolute(const std::string& path) {
 
 }  // namespace
 
-bool parse_intrinsics(const std::string& text, float& fx, float& fy, float& cx, float& cy) {
-  std::istringstream in(text);
-  char c1 = 0, c2 = 0, c3 = 0;
-  if (!(in >> fx >> c1 >> fy >> c2 >> cx >> c3 >> cy) || c1 != ',' || c2 != ',' || c3 != ',') return false;
-  in >> std::ws;
-  // Normal, not just positive: a subnormal focal length makes 1/f infinite.
-  return in.eof() && std::isnormal(fx) && fx > 0 && std::isnormal(fy) && fy > 0 && std::isfinite(cx) &&
-         std::isfinite(cy);
-}
-
 int run_scan(const ScanOptions& options) {
   pipe::PipelineConfig config;
   std::string error;
@@ -121,9 +112,15 @@ int run_scan(const ScanOptions& options) {
 
   pipe::Intrinsics K;
   if (hal::Status s = sensor->intrinsics(K); !s) return fail(s.message());
-  if (!options.intrinsics.empty() && !parse_intrinsics(options.intrinsics, K.fx, K.fy, K.cx, K.cy))
-    return fail("--intrinsics " + hal::quote_text(options.intrinsics) +
-                ": expected fx,fy,cx,cy with fx and fy positive");
+  if (!options.intrinsics.empty()) {
+    IntrinsicsArg given;
+    if (const std::string expected = parse_intrinsics(options.intrinsics, given); !expected.empty())
+      return fail("--intrinsics " + hal::quote_text(options.intrinsics) + ": " + expected);
+    K.fx = given.fx;
+    K.fy = given.fy;
+    K.cx = given.cx;
+    K.cy = given.cy;
+  }
   if (!K.valid()) return fail(hal::escape_text(uri) + ": the source's intrinsics are not valid");
 
   hal::DepthFrame slot;

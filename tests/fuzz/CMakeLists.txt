@@ -67,6 +67,11 @@ target_compile_options(sf_fuzz_config PRIVATE -include ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(sf_fuzz_config PUBLIC sf_pipeline)
 target_compile_options(sf_fuzz_config PRIVATE ${sf_fuzz_compile})
 
+# The command-line value parsers: one file, no dependencies.
+add_library(sf_fuzz_cli_args STATIC ${PROJECT_SOURCE_DIR}/firmware/src/cli_args.cpp)
+target_include_directories(sf_fuzz_cli_args PUBLIC ${PROJECT_SOURCE_DIR}/firmware/include)
+target_compile_options(sf_fuzz_cli_args PRIVATE ${sf_fuzz_compile})
+
 add_custom_target(sf_fuzz)
 
 # fuzz_<name> from fuzz_<name>.cpp, and the CTest run over corpus/<name>/ that checks every seed
@@ -92,3 +97,4 @@ sf_fuzz_target(tum_trajectory TumTrajectorySeedsPassInvariants sf_fuzz_hal)
 sf_fuzz_target(tum_depth_list TumDepthListSeedsPassInvariants sf_fuzz_hal)
 sf_fuzz_target(png_depth PngDepthSeedsPassInvariants sf_fuzz_hal)
 sf_fuzz_target(synthetic_uri SyntheticUriSeedsPassInvariants sf_fuzz_hal)
+sf_fuzz_target(cli_args CliArgsSeedsPassInvariants sf_fuzz_cli_args)

@@ -18,7 +18,8 @@ cd "$(dirname "$0")/../.."
 
 seconds=${1:-20}
 [[ $# -gt 0 ]] && shift
-all_targets=(config parse_double camera_intrinsics pose_4x4 tum_trajectory tum_depth_list png_depth synthetic_uri)
+all_targets=(config parse_double camera_intrinsics pose_4x4 tum_trajectory tum_depth_list png_depth synthetic_uri
+             cli_args)
 targets=("${all_targets[@]}")
 [[ $# -gt 0 ]] && targets=("$@")
 jobs=${SCANFORGE_JOBS:-2}
@@ -49,7 +50,7 @@ export TMPDIR="$scratch"
 
 dict_for() {
   case $1 in
-    parse_double | camera_intrinsics | pose_4x4 | tum_trajectory) echo tests/fuzz/dict/numbers.dict ;;
+    parse_double | camera_intrinsics | pose_4x4 | tum_trajectory | cli_args) echo tests/fuzz/dict/numbers.dict ;;
     *) echo "tests/fuzz/dict/$1.dict" ;;
   esac
 }

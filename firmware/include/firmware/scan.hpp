@@ -19,7 +19,4 @@ struct ScanOptions {
 // Returns the process exit code: 0 on success, 1 on any error (one line on stderr).
 int run_scan(const ScanOptions& options);
 
-// Parses "fx,fy,cx,cy": fx and fy positive normal floats, cx and cy any finite ones.
-bool parse_intrinsics(const std::string& text, float& fx, float& fy, float& cx, float& cy);
-
 }  // namespace sf::fw
