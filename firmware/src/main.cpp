@@ -61,6 +61,9 @@ int main(int argc, char** argv) {
   scan_cmd->add_option("--mesh", scan.mesh_path, "mesh output: .ply, .stl or .obj")->capture_default_str();
   scan_cmd->add_option("--trajectory", scan.trajectory_path, "camera poses, TUM format, one line per frame");
   scan_cmd->add_option("--stats", scan.stats_path, "JSON run report");
+  scan_cmd->footer(
+      "Exit code 0 on a complete scan. A run that fails (a bad frame, no surface, a full disk) exits 1 with "
+      "one line per error on stderr, and writes what it has as NAME.partial.EXT beside the requested paths.");
 
   app.add_subcommand("devices", "list the sensors found on every enabled backend");
 
