@@ -210,6 +210,7 @@ void read_all(const toml::table& root, const std::string& source, pipe::Pipeline
     r.integer("bilateral_radius", p.bilateral_radius, 0, 10);
     r.real("bilateral_sigma_space_px", p.bilateral_sigma_space_px, 0.1, 50.0);
     r.real("bilateral_sigma_depth_m", p.bilateral_sigma_depth_m, 0.0001, 1.0);
+    r.boolean("undistort", p.undistort);
     r.reject_unknown_keys();
   }
   {

@@ -25,7 +25,8 @@ bool Pipeline::init(const PipelineConfig& config, const Intrinsics& input, std::
     return false;
   }
   if (!preprocessor_.init(config.preprocess, input.width, input.height, config.compute_width,
-                          config.compute_height, error))
+                          config.compute_height, error) ||
+      !preprocessor_.set_lens(input, error))
     return false;
   // Block averaging by integer factors, each axis on its own; pixel centres stay aligned.
   const float sx = static_cast<float>(config.compute_width) / static_cast<float>(input.width);

@@ -99,6 +99,22 @@ bool downsample_depth(ImageView<const float> in_m, float sigma_depth_m, ImageVie
   return true;
 }
 
+bool build_undistort_map(const Intrinsics& lens, ImageView<SourcePixel> map) {
+  if (map.empty() || map.width != lens.width || map.height != lens.height || !lens.valid()) return false;
+  for (int v = 0; v < map.height; ++v)
+    for (int u = 0; u < map.width; ++u) map.at(u, v) = distorted_source_pixel(lens, u, v);
+  return true;
+}
+
+bool undistort_depth(DepthView in_mm, ImageView<const SourcePixel> map, ImageView<std::uint16_t> out_mm) {
+  if (!usable(in_mm) || map.empty() || out_mm.empty() || !same_size(in_mm, map) || !same_size(in_mm, out_mm) ||
+      in_mm.data == out_mm.data)
+    return false;
+  for (int v = 0; v < out_mm.height; ++v)
+    for (int u = 0; u < out_mm.width; ++u) out_mm.at(u, v) = undistort_at(in_mm, map, u, v);
+  return true;
+}
+
 bool morph_close(ImageView<const float> in_m, int radius, ImageView<std::uint8_t> mask_scratch,
                  ImageView<float> out_m) {
   if (!usable(in_m) || !usable(out_m) || !same_size(in_m, out_m) || in_m.data == out_m.data || radius < 0)
@@ -152,8 +168,23 @@ bool Preprocessor::init(const PreprocessConfig& config, int input_width, int inp
                     config.morph_close_radius > 0 ? compute_height : 0, 0);
   depth_.allocate(compute_width, compute_height, 0.0f);
   filtered_.allocate(compute_width, compute_height, 0.0f);
+  undistort_map_.allocate(0, 0);
+  undistorted_.allocate(0, 0);
   ready_ = true;
   return true;
+}
+
+bool Preprocessor::set_lens(const Intrinsics& lens, std::string* error) {
+  undistort_map_.allocate(0, 0);
+  undistorted_.allocate(0, 0);
+  if (!config_.undistort || !lens.distorted()) return true;
+  if (lens.width != input_width_ || lens.height != input_height_)
+    return fail(error, "preprocess: lens is %gx%g, the input %gx%g", lens.width, lens.height, input_width_,
+                input_height_);
+  undistort_map_.allocate(input_width_, input_height_);
+  undistorted_.allocate(input_width_, input_height_, 0);
+  return build_undistort_map(lens, undistort_map_.view()) ||
+         fail(error, "preprocess: lens intrinsics are not valid (fx %g, fy %g)", lens.fx, lens.fy);
 }
 
 bool Preprocessor::run(DepthView input_mm) {
@@ -163,7 +194,12 @@ bool Preprocessor::run(DepthView input_mm) {
     return false;
   }
   // Sizes were fixed by init(), so the stage calls below cannot refuse; ok only guards that.
-  bool ok = crop_depth_mm_to_m(input_mm, crop_, cropped_.view());
+  bool ok = true;
+  if (undistorting()) {
+    ok = undistort_depth(input_mm, std::as_const(undistort_map_).view(), undistorted_.view());
+    input_mm = std::as_const(undistorted_).view();
+  }
+  ok = ok && crop_depth_mm_to_m(input_mm, crop_, cropped_.view());
   ok = ok && downsample_depth(std::as_const(cropped_).view(), config_.bilateral_sigma_depth_m, reduced_.view());
 
   ImageView<const float> current = std::as_const(reduced_).view();
@@ -186,7 +222,7 @@ bool Preprocessor::run(DepthView input_mm) {
 
 std::size_t Preprocessor::memory_bytes() const {
   return (cropped_.size() + reduced_.size() + closed_.size() + depth_.size() + filtered_.size()) * sizeof(float) +
-         dilated_.size();
+         dilated_.size() + undistort_map_.size() * sizeof(SourcePixel) + undistorted_.size() * sizeof(std::uint16_t);
 }
 
 }  // namespace sf::pipe

@@ -39,7 +39,8 @@ TEST(TumScan, Fr1RpyAll360FramesTrackedWithin5cmAte) {
   const double ate = ate_from_tool((seq / "groundtruth.txt").string(), dir / "t.txt", dir);
   std::printf("fr1/rpy ATE RMSE %.4f m\n", ate);
   EXPECT_GE(ate, 0.0);
-  EXPECT_LE(ate, 0.05);
+  EXPECT_LE(ate, 0.05) << "the acceptance gate";
+  EXPECT_LE(ate, 0.03) << "measured 0.025 since depth is undistorted with fr1's lens model";
   check_report(dir / "s.json", 360);
   std::ifstream in(dir / "s.json");
   EXPECT_EQ(nlohmann::json::parse(in)["tracked"].get<int>(), 360);
@@ -47,7 +48,7 @@ TEST(TumScan, Fr1RpyAll360FramesTrackedWithin5cmAte) {
 }
 
 // The clip is the sequence's hardest 2.8 s (a 95 degree turn and back); README has the figure.
-TEST(TumScan, ShippedClipTracksEveryFrameWithin6cmAte) {
+TEST(TumScan, ShippedClipTracksEveryFrameWithin5cmAte) {
   const fs::path seq = fs::path(SF_SOURCE_DIR) / "data" / "tum_fr1_rpy_clip";
   TempDir dir;
   const auto r = run_scanforge("scan --source tum:" + seq.string() + " --trajectory " + (dir / "t.txt") +
@@ -57,7 +58,7 @@ TEST(TumScan, ShippedClipTracksEveryFrameWithin6cmAte) {
   const double ate = ate_from_tool((seq / "groundtruth.txt").string(), dir / "t.txt", dir);
   std::printf("clip ATE RMSE %.4f m\n", ate);
   EXPECT_GE(ate, 0.0);
-  EXPECT_LE(ate, 0.06);
+  EXPECT_LE(ate, 0.05) << "measured 0.041 with undistortion, 0.054 without";
   check_report(dir / "s.json", 85);
   std::ifstream in(dir / "s.json");
   EXPECT_EQ(nlohmann::json::parse(in)["tracked"].get<int>(), 85);

@@ -17,6 +17,7 @@ bool same(const pipe::PipelineConfig& a, const pipe::PipelineConfig& b) {
          p.bilateral_radius == q.bilateral_radius && p.bilateral_sigma_space_px == q.bilateral_sigma_space_px &&
          p.bilateral_sigma_depth_m == q.bilateral_sigma_depth_m &&
          a.icp.iterations_coarse_to_fine == b.icp.iterations_coarse_to_fine &&
+         a.preprocess.undistort == b.preprocess.undistort &&
          a.icp.distance_threshold_m == b.icp.distance_threshold_m &&
          a.icp.angle_threshold_deg == b.icp.angle_threshold_deg && a.icp.max_residual_m == b.icp.max_residual_m &&
          a.icp.min_inlier_fraction == b.icp.min_inlier_fraction &&

@@ -294,6 +294,7 @@ TEST_F(TumReplayTest, FileVanishedAfterOpenIsNotFoundAtRead) {
 struct NamedIntrinsics {
   const char* dir_name;
   float fx, fy, cx, cy;
+  float k1, k3;  // of the published distortion; 0 for undistorted sequences
 };
 
 class TumIntrinsicsByName : public TumReplayTest, public ::testing::WithParamInterface<NamedIntrinsics> {};
@@ -309,16 +310,20 @@ TEST_P(TumIntrinsicsByName, FollowTheSequenceName) {
   EXPECT_FLOAT_EQ(K.fy, p.fy);
   EXPECT_FLOAT_EQ(K.cx, p.cx);
   EXPECT_FLOAT_EQ(K.cy, p.cy);
+  EXPECT_FLOAT_EQ(K.distortion[0], p.k1);
+  EXPECT_FLOAT_EQ(K.distortion[4], p.k3);
+  EXPECT_EQ(K.distorted(), p.k1 != 0.0f);
   EXPECT_EQ(K.width, kW);
   EXPECT_EQ(K.height, kH);
 }
 
 INSTANTIATE_TEST_SUITE_P(Sequences, TumIntrinsicsByName,
-                         ::testing::Values(NamedIntrinsics{"rgbd_dataset_freiburg1_rpy", 517.3f, 516.5f, 318.6f, 255.3f},
-                                           NamedIntrinsics{"tum_fr1_desk", 517.3f, 516.5f, 318.6f, 255.3f},
-                                           NamedIntrinsics{"rgbd_dataset_freiburg2_xyz", 520.9f, 521.0f, 325.1f, 249.7f},
-                                           NamedIntrinsics{"FR3_office", 535.4f, 539.2f, 320.1f, 247.6f},
-                                           NamedIntrinsics{"my_scan", 525.0f, 525.0f, 319.5f, 239.5f}),
+                         ::testing::Values(
+                             NamedIntrinsics{"rgbd_dataset_freiburg1_rpy", 517.3f, 516.5f, 318.6f, 255.3f, 0.2624f, 1.1633f},
+                             NamedIntrinsics{"tum_fr1_desk", 517.3f, 516.5f, 318.6f, 255.3f, 0.2624f, 1.1633f},
+                             NamedIntrinsics{"rgbd_dataset_freiburg2_xyz", 520.9f, 521.0f, 325.1f, 249.7f, 0.2312f, 0.9172f},
+                             NamedIntrinsics{"FR3_office", 535.4f, 539.2f, 320.1f, 247.6f, 0.0f, 0.0f},
+                             NamedIntrinsics{"my_scan", 525.0f, 525.0f, 319.5f, 239.5f, 0.0f, 0.0f}),
                          [](const ::testing::TestParamInfo<NamedIntrinsics>& p) { return std::string(p.param.dir_name); });
 
 TEST_F(TumReplayTest, IntrinsicsFileOverridesTheName) {
@@ -332,6 +337,7 @@ TEST_F(TumReplayTest, IntrinsicsFileOverridesTheName) {
   EXPECT_FLOAT_EQ(K.fy, 601.0f);
   EXPECT_FLOAT_EQ(K.cx, 310.5f);
   EXPECT_FLOAT_EQ(K.cy, 242.0f);
+  EXPECT_FALSE(K.distorted()) << "a 3x3 matrix has no distortion; the name's must not leak in";
   EXPECT_NE(sensor.intrinsics_source().find("camera-intrinsics.txt"), std::string::npos);
 }
 

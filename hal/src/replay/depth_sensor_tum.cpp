@@ -21,12 +21,16 @@ NamedCamera tum_intrinsics_for_name(std::string_view dir_name) {
   const auto has = [&](const char* a, const char* b) {
     return name.find(a) != std::string::npos || name.find(b) != std::string::npos;
   };
-  // The values the benchmark publishes for its depth cameras (vision.in.tum.de, "Intrinsic
-  // Camera Calibration of the Kinect"); TUM's ROS default where the sequence is unknown.
-  if (has("freiburg1", "fr1")) return {{517.3f, 516.5f, 318.6f, 255.3f}, "freiburg1 defaults"};
-  if (has("freiburg2", "fr2")) return {{520.9f, 521.0f, 325.1f, 249.7f}, "freiburg2 defaults"};
-  if (has("freiburg3", "fr3")) return {{535.4f, 539.2f, 320.1f, 247.6f}, "freiburg3 defaults"};
-  return {{525.0f, 525.0f, 319.5f, 239.5f}, "TUM default (no freiburg1/2/3 in the directory name)"};
+  // The values the benchmark publishes (vision.in.tum.de, "Intrinsic Camera Calibration of the
+  // Kinect"; the depth images are registered to the colour camera, so its model applies, lens
+  // distortion included; freiburg3's images come undistorted). TUM's ROS default where the
+  // sequence is unknown.
+  if (has("freiburg1", "fr1"))
+    return {{517.3f, 516.5f, 318.6f, 255.3f}, {0.2624f, -0.9531f, -0.0054f, 0.0026f, 1.1633f}, "freiburg1 defaults"};
+  if (has("freiburg2", "fr2"))
+    return {{520.9f, 521.0f, 325.1f, 249.7f}, {0.2312f, -0.7849f, -0.0033f, -0.0001f, 0.9172f}, "freiburg2 defaults"};
+  if (has("freiburg3", "fr3")) return {{535.4f, 539.2f, 320.1f, 247.6f}, {}, "freiburg3 defaults"};
+  return {{525.0f, 525.0f, 319.5f, 239.5f}, {}, "TUM default (no freiburg1/2/3 in the directory name)"};
 }
 
 TumDepthSensor::TumDepthSensor(double raw_per_metre) : ReplayDepthSensor("tum", raw_per_metre, false) {}
@@ -94,7 +98,7 @@ Status TumDepthSensor::open(std::string_view uri) {
     // The name of the directory itself, also for "tum:." or a trailing slash.
     const fs::path resolved = fs::weakly_canonical(dir, ec);
     const NamedCamera named = tum_intrinsics_for_name((ec ? dir : resolved).filename().string());
-    camera = {named.camera.fx, named.camera.fy, named.camera.cx, named.camera.cy, 0, 0};
+    camera = {named.camera.fx, named.camera.fy, named.camera.cx, named.camera.cy, 0, 0, named.distortion};
     source = named.label;
   }
 

@@ -18,6 +18,9 @@ struct PreprocessConfig {
   int bilateral_radius = 3;              // half-width of the window, compute pixels
   float bilateral_sigma_space_px = 4.5f; // spatial Gaussian sigma, compute pixels
   float bilateral_sigma_depth_m = 0.03f; // range Gaussian sigma; a larger step is kept as an edge
+  // Remove the lens distortion the source reports (TUM freiburg1/2 have it), nearest pixel, before
+  // anything else; a source without distortion costs nothing.
+  bool undistort = true;
 };
 
 struct IcpConfig {

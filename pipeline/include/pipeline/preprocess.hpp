@@ -10,7 +10,9 @@
 
 #include "pipeline/config.hpp"
 #include "pipeline/kernels/preprocess_shared.hpp"
+#include "pipeline/kernels/undistort_shared.hpp"
 #include "pipeline/types/image.hpp"
+#include "pipeline/types/intrinsics.hpp"
 
 namespace sf::pipe {
 
@@ -28,6 +30,10 @@ bool check_preprocess_config(const PreprocessConfig& config, int input_width, in
 // Stage functions with caller-owned outputs, in pipeline order. `out` must not alias `in`. Each
 // returns false, writing nothing, when the sizes do not fit; none allocates.
 
+// Fills map (the lens' image size) with distorted_source_pixel of every pixel.
+bool build_undistort_map(const Intrinsics& lens, ImageView<SourcePixel> map);
+// Same size in, map and out: out(u, v) = in at map(u, v), or 0.
+bool undistort_depth(DepthView in_mm, ImageView<const SourcePixel> map, ImageView<std::uint16_t> out_mm);
 // Same size in and out.
 bool crop_depth_mm_to_m(DepthView in_mm, const CropParams& params, ImageView<float> out_m);
 // in must be an integer multiple of out in each axis (factor >= 1); see downsample_at.
@@ -45,6 +51,11 @@ class Preprocessor {
   // check_preprocess_config() refuses the config or sizes.
   [[nodiscard]] bool init(const PreprocessConfig& config, int input_width, int input_height, int compute_width,
                           int compute_height, std::string* error = nullptr);
+  // Call after init(), at init time (it allocates): when config.undistort is on and the lens is
+  // distorted, run() removes its distortion first. False, with a reason, when the lens is not
+  // the input size.
+  [[nodiscard]] bool set_lens(const Intrinsics& lens, std::string* error = nullptr);
+  bool undistorting() const { return undistort_map_.size() > 0; }
 
   // One frame, in millimetres (0 = none). Never allocates. False, with both outputs all invalid,
   // when the frame is not the input size given to init() (or init() has not succeeded).
@@ -67,6 +78,8 @@ class Preprocessor {
   int input_width_ = 0;
   int input_height_ = 0;
   bool ready_ = false;
+  Image<SourcePixel> undistort_map_;  // input size, or empty: no undistortion
+  Image<std::uint16_t> undistorted_;  // input size, or empty
   Image<float> cropped_;        // input size
   Image<float> reduced_;        // compute size, from here on
   Image<float> closed_;

@@ -7,6 +7,7 @@
 // values picked by the directory's name (freiburg1/fr1, freiburg2/fr2, freiburg3/fr3), else
 // the TUM default 525/525/319.5/239.5. Ground truth: DIR/groundtruth.txt when present, matched
 // to each depth frame by nearest timestamp within 20 ms.
+#include <array>
 #include <string_view>
 
 #include "hal/replay/depth_sensor_replay.hpp"
@@ -16,7 +17,8 @@ namespace sf::hal::replay {
 
 struct NamedCamera {
   CameraMatrix camera;
-  const char* label;  // "freiburg1 defaults", ...
+  std::array<float, 5> distortion;  // k1 k2 p1 p2 k3, as pipe::Intrinsics::distortion
+  const char* label;                // "freiburg1 defaults", ...
 };
 
 // The TUM benchmark's intrinsics for a sequence directory called dir_name (case-insensitive).
