@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -128,10 +129,12 @@ class TableReader {
 };
 
 // Debian's toml++ 3.3.0 reaches __builtin_unreachable (undefined behaviour) on some non-ASCII
-// code points in bare keys and table headers (upstream issues #190, #295). Our schema has no
-// string values, so non-ASCII text is only legitimate inside comments and strings: anything
-// else is refused here, before toml++ sees it. Returns the 1-based line of the first offence.
-int first_non_ascii_outside_strings(std::string_view text) {
+// code points wherever it classifies characters: bare keys, table headers, escapes, the first
+// character after a line-ending backslash (upstream issues #190, #295; fuzz_config found the
+// last two). Our schema has no string values, so non-ASCII text is only legitimate in comments:
+// anywhere else it is refused here, before toml++ sees it. Strings are still tracked, so that a
+// '#' inside one does not start a comment. Returns the 1-based line of the first offence.
+int first_non_ascii_outside_comments(std::string_view text) {
   enum class State { normal, comment, basic, literal, multi_basic, multi_literal } state = State::normal;
   int line = 1;
   for (std::size_t i = 0; i < text.size(); ++i) {
@@ -142,29 +145,30 @@ int first_non_ascii_outside_strings(std::string_view text) {
       if (state == State::comment || state == State::basic || state == State::literal) state = State::normal;
       continue;
     }
+    if (state != State::comment && static_cast<unsigned char>(c) >= 0x80) return line;
     switch (state) {
       case State::normal:
-        if (static_cast<unsigned char>(c) >= 0x80) return line;
         if (c == '#') state = State::comment;
         else if (rest.starts_with("\"\"\"")) { state = State::multi_basic; i += 2; }
-        else if (rest.starts_with("'''")) { state = State::multi_literal; i += 2; }
+        else if (rest.starts_with("\'\'\'")) { state = State::multi_literal; i += 2; }
         else if (c == '"') state = State::basic;
         else if (c == '\'') state = State::literal;
         break;
       case State::comment: break;
       case State::basic:
-        if (c == '\\') ++i;  // an escape: the next character cannot end the string
+        // An escape: the next character cannot end the string (a newline still ends the line).
+        if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') ++i;
         else if (c == '"') state = State::normal;
         break;
       case State::literal:
         if (c == '\'') state = State::normal;
         break;
       case State::multi_basic:
-        if (c == '\\') ++i;
+        if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') ++i;
         else if (rest.starts_with("\"\"\"")) { state = State::normal; i += 2; }
         break;
       case State::multi_literal:
-        if (rest.starts_with("'''")) { state = State::normal; i += 2; }
+        if (rest.starts_with("\'\'\'")) { state = State::normal; i += 2; }
         break;
     }
   }
@@ -275,14 +279,39 @@ bool check_consistency(const pipe::PipelineConfig& c, const std::string& source,
   return true;
 }
 
+// TOML allows no control character but tab in any context (comments and strings included), and
+// refusing them first also keeps first_non_ascii_outside_strings in step with toml++: a NUL
+// inside a string made the two disagree on where it ends. Returns the 1-based line, or 0.
+int first_control_character(std::string_view text, unsigned& byte) {
+  int line = 1;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c == '\n') {
+      ++line;
+    } else if ((c < 0x20 && c != '\t' && !(c == '\r' && i + 1 < text.size() && text[i + 1] == '\n')) ||
+               c == 0x7f) {
+      byte = c;
+      return line;
+    }
+  }
+  return 0;
+}
+
 }  // namespace
 
 bool parse_config(const std::string& toml_text, const std::string& file_name, pipe::PipelineConfig& config,
                   std::string& error) {
   error.clear();
   const std::string source_name = printable(file_name);  // every message starts with it
-  if (const int line = first_non_ascii_outside_strings(toml_text); line > 0) {
-    error = source_name + ":" + std::to_string(line) + ": non-ASCII character outside a comment or string";
+  unsigned byte = 0;
+  if (const int line = first_control_character(toml_text, byte); line > 0) {
+    char hex[8];
+    std::snprintf(hex, sizeof hex, "0x%02x", byte);
+    error = source_name + ":" + std::to_string(line) + ": control character " + hex + " (TOML allows only tab)";
+    return false;
+  }
+  if (const int line = first_non_ascii_outside_comments(toml_text); line > 0) {
+    error = source_name + ":" + std::to_string(line) + ": non-ASCII character outside a comment (no key or value here is non-ASCII)";
     return false;
   }
   toml::table root;

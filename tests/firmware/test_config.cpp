@@ -1,4 +1,5 @@
 #include <filesystem>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -85,6 +86,27 @@ TEST(Config, BadInputGivesOneLineNamingTheFileAndKey) {
   }
 }
 
+TEST(Config, ControlCharactersAreRefusedNamingTheLineAndByte) {
+  // tests/fuzz/corpus/config/fixed_nul_in_string_desyncs_non_ascii_check.toml's shape: a NUL
+  // inside a string once let non-ASCII text reach toml++'s undefined behaviour.
+  static constexpr char kWithNul[] = "[icp]\n# fine\niterations = [4, 5, 10] # \"a\0b\xd0\xb4\"\n";
+  const std::string with_nul(kWithNul, sizeof kWithNul - 1);
+  for (const auto& [text, expected] : {std::pair<std::string, std::string>{with_nul, "t.toml:3: control character 0x00"},
+                                       {"[icp]\x01\n", "t.toml:1: control character 0x01"},
+                                       {"[icp]\n\n\x7f = 1\n", "t.toml:3: control character 0x7f"},
+                                       {"[icp]\rx = 1\n", "t.toml:1: control character 0x0d"}}) {
+    pipe::PipelineConfig c;
+    std::string error;
+    EXPECT_FALSE(parse_config(text, "t.toml", c, error));
+    EXPECT_EQ(error.rfind(expected, 0), 0u) << error;
+  }
+  // Tabs and CRLF line ends are TOML.
+  pipe::PipelineConfig c;
+  std::string error;
+  EXPECT_TRUE(parse_config("[icp]\r\n\tdistance_threshold_m = 0.05\t# tab\r\n", "t.toml", c, error)) << error;
+  EXPECT_FLOAT_EQ(c.icp.distance_threshold_m, 0.05f);
+}
+
 TEST(Config, ADirectoryIsNotAConfig) {
   pipe::PipelineConfig c;
   std::string error;
@@ -138,10 +160,18 @@ namespace {
 // reach toml++ 3.3.0, which has undefined behaviour on some of them.
 TEST(Config, HostileInputStillGivesOneLineErrors) {
   const std::pair<const char*, const char*> cases[] = {
-      {"caf\xc3\xa9 = 1\n", "t.toml:1: non-ASCII character outside a comment or string"},
+      {"caf\xc3\xa9 = 1\n", "t.toml:1: non-ASCII character outside a comment"},
       {"[icp]\n\"a\nb\" = 1\n", "t.toml:"},
       {"[icp]\n\"a\\nb\" = 1\n", "unknown key 'icp.a\\nb'"},
       {"x =i\n", "t.toml:1:"},
+      // tests/fuzz/corpus/config/fixed_escaped_bom_in_multiline_string.toml and
+      // fixed_bom_after_line_ending_backslash.toml: toml++ classifies an escaped character and
+      // the first one after a line-ending backslash; a non-ASCII one reaches its undefined
+      // behaviour.
+      {"\"\"\"\\\xef\xbb\xbfhdm", "t.toml:1: non-ASCII character outside a comment"},
+      {"\"\"\"\\\t\n\t\xef\xbb\xbfh\\u/m", "t.toml:2: non-ASCII character outside a comment"},
+      {"[icp]\nx = \"\\\xc3\xa9\"\n", "t.toml:2: non-ASCII character"},
+      {"[icp]\nx = 'caf\xc3\xa9'\n", "t.toml:2: non-ASCII character"},
   };
   for (const auto& [toml, message] : cases) {
     pipe::PipelineConfig config;
@@ -152,14 +182,17 @@ TEST(Config, HostileInputStillGivesOneLineErrors) {
   }
 }
 
-TEST(Config, NonAsciiInCommentsAndStringsIsFine) {
+TEST(Config, NonAsciiInCommentsIsFine) {
   pipe::PipelineConfig config;
   std::string error;
   EXPECT_TRUE(parse_config("# r\xc3\xa9glage du volume\n[volume]\nresolution = 128 # caf\xc3\xa9\n", "t.toml", config, error))
       << error;
   EXPECT_EQ(config.volume.resolution.x(), 128);
-  // A string value is the wrong type here, but it must be judged as such, not as non-ASCII.
-  EXPECT_FALSE(parse_config("[icp]\nangle_threshold_deg = \"caf\xc3\xa9 # x\"\n", "t.toml", config, error));
+  // A '#' inside a string starts no comment: what follows it is still refused.
+  EXPECT_FALSE(parse_config("[icp]\nangle_threshold_deg = \"x # caf\xc3\xa9\"\n", "t.toml", config, error));
+  EXPECT_NE(error.find("t.toml:2: non-ASCII character outside a comment"), std::string::npos) << error;
+  // An ASCII string value is the wrong type here, and judged as such.
+  EXPECT_FALSE(parse_config("[icp]\nangle_threshold_deg = \"wide # x\"\n", "t.toml", config, error));
   EXPECT_NE(error.find("must be a number"), std::string::npos) << error;
 }
 
