@@ -183,8 +183,10 @@ bool Preprocessor::set_lens(const Intrinsics& lens, std::string* error) {
                 input_height_);
   undistort_map_.allocate(input_width_, input_height_);
   undistorted_.allocate(input_width_, input_height_, 0);
-  return build_undistort_map(lens, undistort_map_.view()) ||
-         fail(error, "preprocess: lens intrinsics are not valid (fx %g, fy %g)", lens.fx, lens.fy);
+  if (build_undistort_map(lens, undistort_map_.view())) return true;
+  undistort_map_.allocate(0, 0);
+  undistorted_.allocate(0, 0);
+  return fail(error, "preprocess: lens intrinsics are not valid (fx %g, fy %g)", lens.fx, lens.fy);
 }
 
 bool Preprocessor::run(DepthView input_mm) {

@@ -1,6 +1,7 @@
 #pragma once
-// Depth preprocessing, float reference: range/ROI crop (mm -> m), block reduction to the compute
-// resolution, optional morphological close and erosion of the valid mask, bilateral filter.
+// Depth preprocessing, float reference: lens undistortion (when the source has distortion),
+// range/ROI crop (mm -> m), block reduction to the compute resolution, optional morphological
+// close and erosion of the valid mask, bilateral filter.
 // This is the oracle that the fixed-point and NEON kernels are checked against: clarity first.
 // Float images hold metres; 0 = invalid. The per-element rules are documented in
 // pipeline/kernels/preprocess_shared.hpp.
