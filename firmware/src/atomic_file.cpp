@@ -51,12 +51,16 @@ std::string output_target(const std::string& path) {
   return current.string();
 }
 
+std::string cannot_write_prefix(const char* what, const std::string& path, const std::string& target) {
+  const std::string via = target == path ? "" : " (-> " + hal::escape_text(target) + ")";
+  return std::string("cannot write ") + what + " " + hal::escape_text(path) + via + ": ";
+}
+
 bool write_file_atomic(const std::string& path, const char* what,
                        const std::function<bool(std::FILE*)>& writer, std::string& error) {
   const std::string target = output_target(path);
   auto fail = [&](int err) {
-    const std::string via = target == path ? "" : " (-> " + hal::escape_text(target) + ")";
-    error = std::string("cannot write ") + what + " " + hal::escape_text(path) + via + ": " + std::strerror(err);
+    error = cannot_write_prefix(what, path, target) + std::strerror(err);
     return false;
   };
   std::string temp;

@@ -55,8 +55,7 @@ bool write_trajectory(const std::string& path, const std::vector<TrajectoryLine>
 bool check_output_path(const std::string& path, const char* what, std::string& error) {
   if (path.empty()) return true;
   const std::string target = output_target(path);  // through symlinks, as the write will go
-  const std::string via = target == path ? "" : " (-> " + hal::escape_text(target) + ")";
-  const std::string cannot = std::string("cannot write ") + what + " " + hal::escape_text(path) + via + ": ";
+  const std::string cannot = cannot_write_prefix(what, path, target);
   std::error_code ec;
   const auto status = std::filesystem::status(target, ec);
   if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status)) {

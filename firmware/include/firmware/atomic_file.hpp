@@ -13,6 +13,10 @@ namespace sf::fw {
 // starts (relative links resolved from the link's own directory), whether or not it exists.
 std::string output_target(const std::string& path);
 
+// "cannot write <what> <path> (-> <target>): ", paths escaped, the arrow only when a symlink
+// leads elsewhere: how every failure to write an output starts.
+std::string cannot_write_prefix(const char* what, const std::string& path, const std::string& target);
+
 // writer returns false on a failed write; errno then tells why. what names the kind of file
 // in messages ("mesh", "trajectory"). On failure, error is one line naming the path.
 bool write_file_atomic(const std::string& path, const char* what,
