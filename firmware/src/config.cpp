@@ -128,51 +128,67 @@ class TableReader {
   std::set<std::string> known_;
 };
 
-// Debian's toml++ 3.3.0 reaches __builtin_unreachable (undefined behaviour) on some non-ASCII
-// code points wherever it classifies characters: bare keys, table headers, escapes, the first
-// character after a line-ending backslash (upstream issues #190, #295; fuzz_config found the
-// last two). Our schema has no string values, so non-ASCII text is only legitimate in comments:
-// anywhere else it is refused here, before toml++ sees it. Strings are still tracked, so that a
-// '#' inside one does not start a comment. Returns the 1-based line of the first offence.
-int first_non_ascii_outside_comments(std::string_view text) {
+// The first byte the pre-scan refuses, or line 0 when there is none.
+struct RefusedByte {
+  int line = 0;  // 1-based
+  char byte = 0;
+};
+
+// Refused before toml++ sees the text:
+// - control characters but tab (and CR before LF): TOML allows none in any context, and a NUL
+//   inside a string once made this scan and toml++ disagree on where the string ends;
+// - non-ASCII outside comments: Debian's toml++ 3.3.0 reaches __builtin_unreachable (undefined
+//   behaviour) on some non-ASCII code points wherever it classifies characters: bare keys,
+//   table headers, escapes, the first character after a line-ending backslash (upstream issues
+//   #190, #295; fuzz_config found the last two). Our schema has no string values, so non-ASCII
+//   text is only legitimate in comments.
+// Strings are tracked, so that a '#' inside one does not start a comment.
+RefusedByte first_refused_byte(std::string_view text) {
   enum class State { normal, comment, basic, literal, multi_basic, multi_literal } state = State::normal;
+  bool escaped = false;  // the previous byte was a backslash in a basic string
   int line = 1;
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     const auto rest = text.substr(i);
     if (c == '\n') {
       ++line;
+      escaped = false;
       if (state == State::comment || state == State::basic || state == State::literal) state = State::normal;
       continue;
     }
-    if (state != State::comment && static_cast<unsigned char>(c) >= 0x80) return line;
+    const bool crlf = c == '\r' && i + 1 < text.size() && text[i + 1] == '\n';
+    if (hal::is_control_byte(c) && c != '\t' && !crlf) return {line, c};
+    if (state != State::comment && static_cast<unsigned char>(c) >= 0x80) return {line, c};
+    if (escaped) {  // an escaped character cannot end the string
+      escaped = false;
+      continue;
+    }
     switch (state) {
       case State::normal:
         if (c == '#') state = State::comment;
         else if (rest.starts_with("\"\"\"")) { state = State::multi_basic; i += 2; }
-        else if (rest.starts_with("\'\'\'")) { state = State::multi_literal; i += 2; }
+        else if (rest.starts_with("'''")) { state = State::multi_literal; i += 2; }
         else if (c == '"') state = State::basic;
         else if (c == '\'') state = State::literal;
         break;
       case State::comment: break;
       case State::basic:
-        // An escape: the next character cannot end the string (a newline still ends the line).
-        if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') ++i;
+        if (c == '\\') escaped = true;
         else if (c == '"') state = State::normal;
         break;
       case State::literal:
         if (c == '\'') state = State::normal;
         break;
       case State::multi_basic:
-        if (c == '\\' && i + 1 < text.size() && text[i + 1] != '\n') ++i;
+        if (c == '\\') escaped = true;
         else if (rest.starts_with("\"\"\"")) { state = State::normal; i += 2; }
         break;
       case State::multi_literal:
-        if (rest.starts_with("\'\'\'")) { state = State::normal; i += 2; }
+        if (rest.starts_with("'''")) { state = State::normal; i += 2; }
         break;
     }
   }
-  return 0;
+  return {};
 }
 
 const char* const kSections[] = {"compute", "preprocess", "icp", "volume", "raycast"};
@@ -279,39 +295,21 @@ bool check_consistency(const pipe::PipelineConfig& c, const std::string& source,
   return true;
 }
 
-// TOML allows no control character but tab in any context (comments and strings included), and
-// refusing them first also keeps first_non_ascii_outside_strings in step with toml++: a NUL
-// inside a string made the two disagree on where it ends. Returns the 1-based line, or 0.
-int first_control_character(std::string_view text, unsigned& byte) {
-  int line = 1;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const auto c = static_cast<unsigned char>(text[i]);
-    if (c == '\n') {
-      ++line;
-    } else if ((c < 0x20 && c != '\t' && !(c == '\r' && i + 1 < text.size() && text[i + 1] == '\n')) ||
-               c == 0x7f) {
-      byte = c;
-      return line;
-    }
-  }
-  return 0;
-}
-
 }  // namespace
 
 bool parse_config(const std::string& toml_text, const std::string& file_name, pipe::PipelineConfig& config,
                   std::string& error) {
   error.clear();
   const std::string source_name = printable(file_name);  // every message starts with it
-  unsigned byte = 0;
-  if (const int line = first_control_character(toml_text, byte); line > 0) {
-    char hex[8];
-    std::snprintf(hex, sizeof hex, "0x%02x", byte);
-    error = source_name + ":" + std::to_string(line) + ": control character " + hex + " (TOML allows only tab)";
-    return false;
-  }
-  if (const int line = first_non_ascii_outside_comments(toml_text); line > 0) {
-    error = source_name + ":" + std::to_string(line) + ": non-ASCII character outside a comment (no key or value here is non-ASCII)";
+  if (const RefusedByte refused = first_refused_byte(toml_text); refused.line > 0) {
+    const auto byte = static_cast<unsigned char>(refused.byte);
+    std::string what = "non-ASCII character outside a comment (no key or value here is non-ASCII)";
+    if (byte < 0x80) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "0x%02x", byte);
+      what = std::string("control character ") + hex + " (TOML allows only tab)";
+    }
+    error = source_name + ":" + std::to_string(refused.line) + ": " + what;
     return false;
   }
   toml::table root;

@@ -8,6 +8,12 @@
 
 namespace sf::hal {
 
+// ASCII control characters: 0x00-0x1f and DEL. What escape_text escapes.
+inline bool is_control_byte(char c) {
+  const auto byte = static_cast<unsigned char>(c);
+  return byte < 0x20 || byte == 0x7f;
+}
+
 // text with '\\' doubled, \n \r \t written as such, and every other control byte (0x00-0x1f,
 // 0x7f) as \xNN. Bytes >= 0x80 are kept, so UTF-8 names print as they are.
 inline std::string escape_text(std::string_view text) {
@@ -22,7 +28,7 @@ inline std::string escape_text(std::string_view text) {
       case '\r': out += "\\r"; break;
       case '\t': out += "\\t"; break;
       default:
-        if (byte < 0x20 || byte == 0x7f) {
+        if (is_control_byte(c)) {
           out += "\\x";
           out += kHex[byte >> 4];
           out += kHex[byte & 0xf];

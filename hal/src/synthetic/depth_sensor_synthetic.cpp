@@ -58,8 +58,7 @@ Status parse_synthetic_uri(std::string_view uri, SyntheticOptions& out) {
     return bad("missing scene name in " + quote_text(uri) + " (known: " + joined(SyntheticScene::names()) + ")");
   }
   // No scene name has one, and a scene's own errors quote its name as it is.
-  const auto is_control = [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7f; };
-  if (std::any_of(name.begin(), name.end(), is_control)) {
+  if (std::any_of(name.begin(), name.end(), is_control_byte)) {
     return bad("scene name " + quote_text(name) + " in " + quote_text(uri) + " has a control character");
   }
 
