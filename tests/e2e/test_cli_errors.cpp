@@ -1,14 +1,12 @@
 // Bad input through the real binary: each case gives one line on stderr that names the file,
 // key or value, and a non-zero exit code.
-#include <png.h>
-
 #include <filesystem>
 #include <fstream>
-#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "depth_png.hpp"
 #include "run_command.hpp"
 
 namespace sf::testing {
@@ -42,16 +40,6 @@ fs::path nth_frame(const fs::path& seq, int n) {
   while (std::getline(in, line))
     if (!line.empty() && line[0] != '#' && n-- == 0) return seq / line.substr(line.find(' ') + 1);
   return {};
-}
-
-void write_png16(const fs::path& path, int width, int height) {
-  png_image image{};
-  image.version = PNG_IMAGE_VERSION;
-  image.width = static_cast<png_uint_32>(width);
-  image.height = static_cast<png_uint_32>(height);
-  image.format = PNG_FORMAT_LINEAR_Y;
-  std::vector<png_uint_16> pixels(static_cast<std::size_t>(width * height), 5000);
-  ASSERT_TRUE(png_image_write_to_file(&image, path.c_str(), 0, pixels.data(), 0, nullptr)) << image.message;
 }
 
 void expect_one_line_error(const CommandResult& r, const std::string& needle) {
@@ -118,7 +106,7 @@ TEST(CliErrors, FrameOfAnotherSizeNamesTheFileAndBothSizes) {
   TempDir dir;
   const fs::path seq = copy_clip(dir, 3);
   const fs::path bad = nth_frame(seq, 1);
-  write_png16(bad, 320, 240);
+  write_png16(bad, pipe::DepthImage(320, 240, 5000));
   const auto r = run_scanforge("scan --source tum:" + seq.string() + " --mesh " + (dir / "m.ply"), dir);
   expect_one_line_error(r, bad.filename().string());
   EXPECT_NE(r.err.find("320x240"), std::string::npos) << r.err;

@@ -1,8 +1,6 @@
 // Whole scans through the real binary on the other sources: a 7-Scenes style folder made from
 // the shipped real clip, and the synthetic scene judged by ../shared/tools/ate.py. Also what a
 // scan that reconstructs nothing does to its outputs.
-#include <png.h>
-
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "depth_png.hpp"
 #include "hal/replay/depth_sensor_tum.hpp"
 #include "hal/replay/png_depth.hpp"
 #include "hal/synthetic/depth_sensor_synthetic.hpp"
@@ -22,15 +21,6 @@ namespace {
 namespace fs = std::filesystem;
 const fs::path kClip = fs::path(SF_SOURCE_DIR) / "data" / "tum_fr1_rpy_clip";
 const fs::path kAteTool = fs::path(SF_SOURCE_DIR) / ".." / "shared" / "tools" / "ate.py";
-
-void write_png16(const fs::path& path, const pipe::DepthImage& depth) {
-  png_image image{};
-  image.version = PNG_IMAGE_VERSION;
-  image.width = static_cast<png_uint_32>(depth.width());
-  image.height = static_cast<png_uint_32>(depth.height());
-  image.format = PNG_FORMAT_LINEAR_Y;  // 16-bit grey, values as they are
-  ASSERT_TRUE(png_image_write_to_file(&image, path.c_str(), 0, depth.data(), 0, nullptr)) << image.message;
-}
 
 void write_tum_pose(std::FILE* file, double timestamp_s, const pipe::Pose& T) {
   const Eigen::Vector3d t = T.translation();
