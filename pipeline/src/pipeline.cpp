@@ -88,6 +88,7 @@ FrameResult Pipeline::process(DepthView depth_mm) {
     return result;
   }
   const auto t1 = Clock::now();
+  probe(Stage::preprocess);
 
   if (frames_integrated_ == 0) {
     // The first frame defines the world, but only one with depth to build on: sensors send
@@ -130,6 +131,7 @@ FrameResult Pipeline::process(DepthView depth_mm) {
     }
   }
   const auto t2 = Clock::now();
+  if (frames_integrated_ > 0) probe(Stage::track);
 
   // While lost, the model stays as it was, and the next frame is tracked against it again.
   // (Before the first integration there is no model yet: the next frame starts it.)
@@ -143,12 +145,14 @@ FrameResult Pipeline::process(DepthView depth_mm) {
     ++frames_integrated_;
     result.integrated = true;
     t3 = Clock::now();
+    probe(Stage::integrate);
   }
   if (tracked && (plan.raycast || first)) {
     raycast_stage();
     T_volume_from_model_cam_ = T_volume_from_cam_;
     result.raycast = true;
     t4 = Clock::now();
+    probe(Stage::raycast);
   } else {
     t4 = t3;
   }

@@ -31,6 +31,33 @@ run() {  # label, engine, extra env
       }'
   echo "$log" | grep '^shares:' | sed 's/^/               time /'
 }
+# Per stage: a second run with a mark after each stage (insn_per_frame.cpp, kStageMarkBase);
+# a frame's stage marks come before its own frame mark.
+stages() {  # label, engine, extra env
+  local label=$1 engine=$2
+  shift 2
+  env -i SCANFORGE_INSN_STAGES=1 "$@" qemu-aarch64 -L "$sysroot" -plugin "$plugin" "$binary" "$dir" "$frames" "$engine" 2>&1 >/dev/null |
+    awk -v label="$label" '
+      function median(stage,   n, i, j, t, a) {
+        n = count[stage]
+        for (i = 1; i <= n; ++i) a[i] = vals[stage, i]
+        for (i = 1; i <= n; ++i) for (j = i + 1; j <= n; ++j) if (a[j] < a[i]) { t = a[i]; a[i] = a[j]; a[j] = t }
+        return n == 0 ? 0 : ((n % 2) ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2)
+      }
+      $1 == "mark" {
+        id = $2; sub(":", "", id); id += 0
+        if (id >= 1000000) { pending[id - 1000000] = $3; next }
+        if (id >= 3 && id <= 12) for (s = 0; s < 4; ++s) if (s in pending) vals[s, ++count[s]] = pending[s]
+        delete pending
+      }
+      END {
+        split("preprocess track integrate raycast", name, " ")
+        line = sprintf("%-14s stages (median M instructions)", label)
+        for (s = 0; s < 4; ++s) line = line sprintf(" %s %.1f", name[s + 1], median(s) / 1e6)
+        print line
+      }'
+}
 run fixed-neon fixed
+stages fixed-neon fixed
 run fixed-scalar fixed SCANFORGE_FORCE_SCALAR=1
 run float-ref float-ref

@@ -4,7 +4,8 @@
 // ../shared/tools/qemu-insn/libinsncount.so print the instructions since the previous marker.
 // On a real board the same call returns ENOSYS and costs nothing measurable.
 //
-// usage: sf_insn_per_frame TUM_DIR FRAMES [fixed|float-ref]   (SCANFORGE_FORCE_SCALAR=1: scalar)
+// usage: sf_insn_per_frame TUM_DIR FRAMES [fixed|float-ref]   (SCANFORGE_FORCE_SCALAR=1: scalar;
+// SCANFORGE_INSN_STAGES=1: a mark after each stage too, see kStageMarkBase)
 #include <sys/syscall.h>
 #include <unistd.h>
 
@@ -20,6 +21,11 @@
 namespace {
 
 constexpr long kMarkerSyscall = 0x1c0de;  // the plugin's default marker number
+// Stage marks: frame marks count 1, 2, ...; a stage's mark is kStageMarkBase + its index, so
+// the plugin prints each stage's instructions since the previous mark (the previous stage).
+constexpr long kStageMarkBase = 1000000;
+
+void mark_stage(sf::pipe::Stage ended) { syscall(kMarkerSyscall, kStageMarkBase + static_cast<long>(ended)); }
 
 int fail(const std::string& message) {
   std::fprintf(stderr, "sf_insn_per_frame: %s\n", message.c_str());
@@ -53,6 +59,9 @@ int main(int argc, char** argv) {
   sf::pipe::Pipeline pipeline;
   std::string error;
   if (!pipeline.init(config, K, &error)) return fail(error);
+
+  const char* stages = std::getenv("SCANFORGE_INSN_STAGES");
+  if (stages != nullptr && *stages == '1') pipeline.set_stage_probe(&mark_stage);
 
   int tracked = 0;
   // Where the emulated time of frames 2.. goes, by stage: a rough split only, since qemu spends

@@ -52,6 +52,12 @@ struct StageDelays {
   double preprocess_ms = 0, track_ms = 0, integrate_ms = 0, raycast_ms = 0;
 };
 
+// The stages of process(), for a StageProbe.
+enum class Stage { preprocess, track, integrate, raycast };
+// Called as each stage of process() ends (a stage that does not run is not reported). For
+// instruments that need exact stage boundaries: tests/insn marks them for the qemu counter.
+using StageProbe = void (*)(Stage ended);
+
 class Pipeline {
  public:
   // input: intrinsics and size of the frames process() will get. False, with a one-line
@@ -83,6 +89,8 @@ class Pipeline {
   const char* kernels_name() const;
   // For tests of the deadline policy: every later frame's stages are measured this much slower.
   void set_stage_delays_for_test(const StageDelays& delays) { test_delays_ = delays; }
+  // nullptr (the default) for none.
+  void set_stage_probe(StageProbe fn) { stage_probe_ = fn; }
 
  private:
   bool fixed() const { return config_.kernels == KernelEngine::fixed; }
@@ -94,6 +102,9 @@ class Pipeline {
   TrackResult search_stage(const IcpConfig& icp);
   void integrate_stage();
   void raycast_stage();  // fills model_ from T_volume_from_cam_
+  void probe(Stage ended) const {
+    if (stage_probe_ != nullptr) stage_probe_(ended);
+  }
 
   PipelineConfig config_;
   Intrinsics K_compute_;
@@ -119,6 +130,7 @@ class Pipeline {
   bool model_at_last_pose_ = true;    // model_ was raycast from T_volume_from_cam_
   DeadlinePolicy deadline_;
   StageDelays test_delays_;
+  StageProbe stage_probe_ = nullptr;
   std::size_t frames_integrated_ = 0;
 };
 
