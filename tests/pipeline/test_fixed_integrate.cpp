@@ -99,12 +99,62 @@ TEST(FixedIntegrate, KeepsTheBrickGridExactlyAsARebuildWouldMakeIt) {
     ASSERT_EQ(bricks.min_sdf_raw(b), rebuilt.min_sdf_raw(b)) << b;
     ASSERT_EQ(bricks.negative(b), rebuilt.negative(b)) << b;
     ASSERT_EQ(bricks.skippable(b), rebuilt.skippable(b)) << b;
+    ASSERT_EQ(bricks.saturated_free(b), rebuilt.saturated_free(b)) << b;
     skippable += bricks.skippable(b) ? 1 : 0;
     observed += bricks.observed(b) ? 1 : 0;
   }
   EXPECT_GT(observed, 0u);
   EXPECT_GT(skippable, 0u);
   EXPECT_LT(skippable, bricks.brick_count());
+}
+
+// Clears every brick's saturated flag, so that tsdf_integrate_q15 visits all of them; returns
+// how many were set.
+std::size_t forget_saturation(const TsdfVolume& volume, BrickGrid& bricks) {
+  std::size_t saturated = 0;
+  const Eigen::Vector3i& dims = bricks.dims();
+  for (int bz = 0; bz < dims.z(); ++bz)
+    for (int by = 0; by < dims.y(); ++by)
+      for (int bx = 0; bx < dims.x(); ++bx) {
+        BrickGrid::BrickState state = BrickGrid::scan_brick(volume, bx, by, bz);
+        saturated += state.saturated_free ? 1 : 0;
+        state.saturated_free = false;
+        bricks.set_brick(bx, by, bz, state);
+      }
+  return saturated;
+}
+
+TEST(FixedIntegrate, SkippingSaturatedFreeBricksChangesNoVoxel) {
+  // max_weight 2: free space in front of the walls saturates after two views. A copy whose
+  // saturated flags are cleared before every frame is visited in full; both must stay identical.
+  // The later views see a flat board ever nearer (something moved into the free space), so that
+  // saturated bricks just in front of it must be visited.
+  CornerModel model(64);
+  model.config.max_weight = 2;
+  TsdfVolume skipping;
+  BrickGrid skipping_bricks;
+  fuse_q15(model, 4, SimdPath::scalar, skipping, skipping_bricks);
+  TsdfVolume visiting = skipping;
+  BrickGrid visiting_bricks = skipping_bricks;
+  DepthImage mm;
+  Image<float> m;
+  for (int view = 4; view < 8; ++view) {
+    ASSERT_GT(forget_saturation(visiting, visiting_bricks), 5u) << "the views must saturate free space";
+    model.render(view, mm, m);
+    for (int v = 0; v < mm.height(); ++v)
+      for (int u = 0; u < mm.width(); ++u) mm.at(u, v) = static_cast<std::uint16_t>(1500 - 100 * view);
+    for (auto* run : {&skipping, &visiting})
+      tsdf_integrate_q15(*run, run == &skipping ? skipping_bricks : visiting_bricks, mm.view(), model.K,
+                         model.T_volume_from_cam(view), kMinDepthM, kMaxDepthM, SimdPath::scalar);
+  }
+  for (std::size_t i = 0; i < skipping.voxel_count(); ++i) {
+    ASSERT_EQ(skipping.sdf_data()[i], visiting.sdf_data()[i]) << i;
+    ASSERT_EQ(skipping.weight_data()[i], visiting.weight_data()[i]) << i;
+  }
+  for (std::size_t b = 0; b < skipping_bricks.brick_count(); ++b) {
+    ASSERT_EQ(skipping_bricks.min_sdf_raw(b), visiting_bricks.min_sdf_raw(b)) << b;
+    ASSERT_EQ(skipping_bricks.negative(b), visiting_bricks.negative(b)) << b;
+  }
 }
 
 TEST(FixedIntegrate, EmptyOrOutOfRangeDepthChangesNothing) {
@@ -180,6 +230,60 @@ void expect_same_volume(const SaturationCase& a, const SaturationCase& b, const 
     ASSERT_EQ(a.bricks.min_sdf_raw(i), b.bricks.min_sdf_raw(i)) << what << " brick " << i;
     ASSERT_EQ(a.bricks.negative(i), b.bricks.negative(i)) << what << " brick " << i;
     ASSERT_EQ(a.bricks.skippable(i), b.bricks.skippable(i)) << what << " brick " << i;
+  }
+}
+
+// scan_brick (its SIMD rows on x86-64 and aarch64, scalar rows at a cut border) against the
+// voxels themselves, on saturation values and on volumes saturated but for one voxel per brick.
+TEST(FixedIntegrate, ScanBrickMatchesTheVoxelsOnSaturationInputs) {
+  for (int nx : {7, 8, 9, 15, 16, 17}) {
+    for (int pattern = 0; pattern < 3; ++pattern) {
+      SaturationCase c(nx, 80, 64);
+      TsdfVolume& volume = c.volume;
+      if (pattern > 0) {  // all saturated; pattern 2 breaks one voxel in every other brick
+        std::fill(volume.sdf_data(), volume.sdf_data() + volume.voxel_count(), std::int16_t{32767});
+        std::fill(volume.weight_data(), volume.weight_data() + volume.voxel_count(), std::uint8_t{64});
+      }
+      const Eigen::Vector3i& dims = c.bricks.dims();
+      const Eigen::Vector3i& n = volume.resolution();
+      constexpr int kB = BrickGrid::kSize;
+      int broken = 0;
+      for (int bz = 0; bz < dims.z(); ++bz)
+        for (int by = 0; by < dims.y(); ++by)
+          for (int bx = 0; bx < dims.x(); ++bx) {
+            if (pattern == 2 && (bx + by + bz) % 2 == 0) {
+              const int x = std::min(bx * kB + (broken % kB), n.x() - 1), y = by * kB + 3, z = bz * kB + 5;
+              const std::size_t i = volume.index(x, y, z);
+              if (broken % 3 == 0) volume.weight_data()[i] = 63;
+              if (broken % 3 == 1) volume.sdf_data()[i] = 32766;
+              if (broken % 3 == 2) volume.sdf_data()[i] = -5;
+              ++broken;
+            }
+          }
+      for (int bz = 0; bz < dims.z(); ++bz)
+        for (int by = 0; by < dims.y(); ++by)
+          for (int bx = 0; bx < dims.x(); ++bx) {
+            bool observed = false, negative = false, saturated = true;
+            int lowest = 32767;
+            for (int z = bz * kB; z < std::min(n.z(), (bz + 1) * kB); ++z)
+              for (int y = by * kB; y < std::min(n.y(), (by + 1) * kB); ++y)
+                for (int x = bx * kB; x < std::min(n.x(), (bx + 1) * kB); ++x) {
+                  const int w = volume.weight(x, y, z), s = volume.sdf_raw(x, y, z);
+                  observed = observed || w != 0;
+                  if (w != 0) lowest = std::min(lowest, s);
+                  negative = negative || (w != 0 && s <= 0);
+                  saturated = saturated && w == 64 && s == 32767;
+                }
+            const BrickGrid::BrickState state = BrickGrid::scan_brick(volume, bx, by, bz);
+            const std::string where = "nx " + std::to_string(nx) + " pattern " + std::to_string(pattern) +
+                                      " brick " + std::to_string(bx) + "," + std::to_string(by) + "," +
+                                      std::to_string(bz);
+            ASSERT_EQ(state.observed, observed) << where;
+            ASSERT_EQ(state.min_sdf_raw, lowest) << where;
+            ASSERT_EQ((state.negative & BrickGrid::kWhole) != 0, negative) << where;
+            ASSERT_EQ(state.saturated_free, saturated) << where;
+          }
+    }
   }
 }
 

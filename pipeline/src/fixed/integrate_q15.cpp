@@ -72,53 +72,70 @@ int farthest_unit(ImageView<const std::uint16_t> depth_mm, int min_unit, int max
   return farthest;
 }
 
-// The farthest valid depth (mm) of each kTile x kTile pixel tile, 0 where a tile has none: a
-// brick whose nearest corner is beyond the farthest depth under it plus the truncation, or that
-// covers only tiles without depth, cannot change. Fixed capacity (no allocation): tiles grow
+// The farthest and the nearest valid depth (depth units) of each tile of pixels: a brick whose
+// nearest corner is beyond the farthest depth under it plus the truncation, or that covers only
+// tiles without depth, cannot change; nor can a saturated free brick whose farthest corner is a
+// truncation in front of the nearest depth under it. Fixed capacity (no allocation): tiles grow
 // (16, 32, ... px) until the image fits.
 class DepthTiles {
  public:
   static constexpr int kMaxTiles = 4096;
+  static constexpr std::uint16_t kNone = 0xFFFF;  // near_ of a tile without valid depth
   void build(ImageView<const std::uint16_t> depth_mm, int min_unit, int max_unit) {
     shift_ = 4;
     while (tiles_for(depth_mm.width, shift_) * tiles_for(depth_mm.height, shift_) > kMaxTiles) ++shift_;
     tw_ = tiles_for(depth_mm.width, shift_);
     th_ = tiles_for(depth_mm.height, shift_);
-    std::fill(far_mm_.begin(), far_mm_.begin() + tw_ * th_, std::uint16_t{0});
+    std::fill(far_.begin(), far_.begin() + tw_ * th_, std::uint16_t{0});
+    std::fill(near_.begin(), near_.begin() + tw_ * th_, kNone);
     for (int v = 0; v < depth_mm.height; ++v) {
       const std::uint16_t* row = depth_mm.row(v);
-      std::uint16_t* tiles = far_mm_.data() + (v >> shift_) * tw_;
+      std::uint16_t* far = far_.data() + (v >> shift_) * tw_;
+      std::uint16_t* near = near_.data() + (v >> shift_) * tw_;
       for (int u = 0; u < depth_mm.width; ++u) {
         const int d = row[u];
-        std::uint16_t& t = tiles[u >> shift_];
-        t = (d >= min_unit && d <= max_unit && d > t) ? static_cast<std::uint16_t>(d) : t;
+        const bool valid = d >= min_unit && d <= max_unit;
+        std::uint16_t& f = far[u >> shift_];
+        std::uint16_t& n = near[u >> shift_];
+        f = (valid && d > f) ? static_cast<std::uint16_t>(d) : f;
+        n = (valid && d < n) ? static_cast<std::uint16_t>(d) : n;
       }
     }
   }
-  // Farthest depth in mm over the tiles that pixels [u0, u1] x [v0, v1] touch (clamped).
-  int farthest(int u0, int v0, int u1, int v1) const {
+  // Farthest (0 if none) and nearest (kNone if none) depth over the tiles that pixels
+  // [u0, u1] x [v0, v1] touch (clamped).
+  void range(int u0, int v0, int u1, int v1, int& farthest, int& nearest) const {
     const int tu0 = std::max(0, u0) >> shift_, tu1 = std::min((tw_ << shift_) - 1, u1) >> shift_;
     const int tv0 = std::max(0, v0) >> shift_, tv1 = std::min((th_ << shift_) - 1, v1) >> shift_;
-    int far = 0;
+    farthest = 0;
+    nearest = kNone;
     for (int tv = tv0; tv <= tv1; ++tv)
-      for (int tu = tu0; tu <= tu1; ++tu) far = std::max<int>(far, far_mm_[static_cast<std::size_t>(tv * tw_ + tu)]);
-    return far;
+      for (int tu = tu0; tu <= tu1; ++tu) {
+        const std::size_t i = static_cast<std::size_t>(tv * tw_ + tu);
+        farthest = std::max<int>(farthest, far_[i]);
+        nearest = std::min<int>(nearest, near_[i]);
+      }
   }
 
  private:
   static int tiles_for(int pixels, int shift) { return (pixels + (1 << shift) - 1) >> shift; }
-  std::array<std::uint16_t, kMaxTiles> far_mm_{};
+  std::array<std::uint16_t, kMaxTiles> far_{}, near_{};
   int shift_ = 4, tw_ = 0, th_ = 0;
 };
 
-// False when brick corners (camera frame) project wholly in front of nothing: all in front of the
-// camera and nearer corner farther than the farthest depth under the brick plus the truncation.
-bool brick_may_change(const Eigen::Vector3f corners[8], const Intrinsics& K, const DepthTiles& tiles,
-                      float truncation_m, float metres_per_unit) {
-  float u_min = 1e30f, u_max = -1e30f, v_min = 1e30f, v_max = -1e30f, z_min = 1e30f;
+enum class BrickFate { unchanged, visit };
+
+// Whether a brick (corners in the camera frame) can change. Unchanged when all corners are in
+// front of the camera and either its nearest corner lies beyond the farthest depth under it plus
+// the truncation (no voxel in the band or in front of a surface), or it is saturated free and its
+// farthest corner lies a truncation and a voxel (float rounding) in front of the nearest depth
+// under it: each voxel then takes +1 at full weight, which it holds already.
+BrickFate brick_fate(const Eigen::Vector3f corners[8], bool saturated_free, const Intrinsics& K,
+                     const DepthTiles& tiles, float truncation_m, float voxel_m, float metres_per_unit) {
+  float u_min = 1e30f, u_max = -1e30f, v_min = 1e30f, v_max = -1e30f, z_min = 1e30f, z_max = -1e30f;
   for (int i = 0; i < 8; ++i) {
     const Eigen::Vector3f& c = corners[i];
-    if (!(c.z() > 1e-3f)) return true;  // reaches behind the camera: no bound from the image
+    if (!(c.z() > 1e-3f)) return BrickFate::visit;  // reaches behind the camera: no bound from the image
     const float inv_z = 1.0f / c.z();
     const float u = c.x() * K.fx * inv_z + K.cx, v = c.y() * K.fy * inv_z + K.cy;
     u_min = std::min(u_min, u);
@@ -126,13 +143,18 @@ bool brick_may_change(const Eigen::Vector3f corners[8], const Intrinsics& K, con
     v_min = std::min(v_min, v);
     v_max = std::max(v_max, v);
     z_min = std::min(z_min, c.z());
+    z_max = std::max(z_max, c.z());
   }
   // A voxel inside takes the pixel nearest to its projection: one pixel of margin.
   const float limit = 1e6f;
-  if (u_max < -limit || v_max < -limit || u_min > limit || v_min > limit) return true;
-  const int far_unit = tiles.farthest(static_cast<int>(std::floor(u_min)) - 1, static_cast<int>(std::floor(v_min)) - 1,
-                                    static_cast<int>(std::ceil(u_max)) + 1, static_cast<int>(std::ceil(v_max)) + 1);
-  return far_unit > 0 && z_min <= static_cast<float>(far_unit) * metres_per_unit + truncation_m;
+  if (u_max < -limit || v_max < -limit || u_min > limit || v_min > limit) return BrickFate::visit;
+  int far_unit = 0, near_unit = 0;
+  tiles.range(static_cast<int>(std::floor(u_min)) - 1, static_cast<int>(std::floor(v_min)) - 1,
+              static_cast<int>(std::ceil(u_max)) + 1, static_cast<int>(std::ceil(v_max)) + 1, far_unit, near_unit);
+  if (far_unit == 0 || z_min > static_cast<float>(far_unit) * metres_per_unit + truncation_m) return BrickFate::unchanged;
+  if (saturated_free && z_max + truncation_m + voxel_m <= static_cast<float>(near_unit) * metres_per_unit)
+    return BrickFate::unchanged;
+  return BrickFate::visit;
 }
 
 }  // namespace
@@ -213,7 +235,10 @@ void tsdf_integrate_q15(TsdfVolume& volume, BrickGrid& bricks, ImageView<const s
           corners[k] = lo_cam + edge_x * static_cast<float>((k & 1) ? span.x() : 0) +
                        edge_y * static_cast<float>((k & 2) ? span.y() : 0) +
                        edge_z * static_cast<float>((k & 4) ? span.z() : 0);
-        if (!brick_may_change(corners, K, tiles, volume.truncation(), p.metres_per_unit)) continue;
+        const bool saturated = bricks.saturated_free(bricks.index(bx, by, bz));
+        if (brick_fate(corners, saturated, K, tiles, volume.truncation(), h.minCoeff(), p.metres_per_unit) ==
+            BrickFate::unchanged)
+          continue;
         const int count = v1.x() - v0.x();
         // Row setup by additions from the brick's first row (culling value and camera-frame
         // start), instead of a 6x3 and a 3x3 product per row.

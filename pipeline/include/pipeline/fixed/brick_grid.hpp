@@ -15,6 +15,10 @@
 // skippable when none of those voxels is observed and <= 0. A second level, one entry per 4x4x4
 // bricks (32^3 voxels, a "super-brick"), is skippable when all of its bricks are, so that the
 // raycast crosses large empty regions in few steps.
+//
+// saturated_free(b): every voxel of brick b holds +1 (kMaxRaw) at the volume's max_weight. A
+// further measurement that puts the whole brick a truncation or more in front of the surface
+// leaves such a brick exactly as it is (tsdf_integrate_q15 then does not visit it).
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -39,6 +43,7 @@ class BrickGrid {
     bool observed = false;
     std::int16_t min_sdf_raw = Voxel::kMaxRaw;  // over observed voxels; kMaxRaw when none
     std::uint8_t negative = 0;                   // Part bits
+    bool saturated_free = false;                 // all voxels kMaxRaw at max_weight
   };
 
   // Allocates for the volume's resolution (bricks at the far border may be partial).
@@ -51,7 +56,7 @@ class BrickGrid {
   const Eigen::Vector3i& dims() const { return dims_; }
   const Eigen::Vector3i& super_dims() const { return super_dims_; }
   std::size_t brick_count() const { return min_sdf_.size(); }
-  std::size_t memory_bytes() const { return min_sdf_.size() * (sizeof(std::int16_t) + 3) + super_skip_.size(); }
+  std::size_t memory_bytes() const { return min_sdf_.size() * (sizeof(std::int16_t) + 4) + super_skip_.size(); }
   bool contains(int bx, int by, int bz) const {
     return bx >= 0 && by >= 0 && bz >= 0 && bx < dims_.x() && by < dims_.y() && bz < dims_.z();
   }
@@ -64,6 +69,7 @@ class BrickGrid {
   bool observed(std::size_t brick) const { return observed_[brick] != 0; }
   std::int16_t min_sdf_raw(std::size_t brick) const { return min_sdf_[brick]; }
   std::uint8_t negative(std::size_t brick) const { return negative_[brick]; }
+  bool saturated_free(std::size_t brick) const { return saturated_[brick] != 0; }
   bool skippable(std::size_t brick) const { return skip_[brick] != 0; }
   // Skip flags as one byte per brick (1 = skippable), indexed like index().
   const std::uint8_t* skip_data() const { return skip_.data(); }
@@ -77,6 +83,7 @@ class BrickGrid {
     observed_[i] = state.observed ? 1 : 0;
     min_sdf_[i] = state.min_sdf_raw;
     negative_[i] = state.negative;
+    saturated_[i] = state.saturated_free ? 1 : 0;
   }
   // Recomputes the skip flags of bricks lo..hi (inclusive, clamped to the grid) and of the
   // super-bricks over them; a brick's flag depends on itself and its +1 neighbours, so pass lo one
@@ -91,6 +98,7 @@ class BrickGrid {
   std::vector<std::int16_t> min_sdf_;
   std::vector<std::uint8_t> observed_;
   std::vector<std::uint8_t> negative_;
+  std::vector<std::uint8_t> saturated_;
   std::vector<std::uint8_t> skip_;
   Eigen::Vector3i super_dims_ = Eigen::Vector3i::Zero();
   std::vector<std::uint8_t> super_skip_;

@@ -9,6 +9,11 @@
 //   lies wholly outside the frustum, behind the camera, or beyond the frame's farthest depth
 //   plus the truncation (none of its voxels could change); inside a brick it skips rows the
 //   same way. Then it recomputes each visited brick's BrickGrid entry and the skip flags.
+// - It also skips a saturated free brick (every voxel +1 at max_weight) lying wholly a
+//   truncation (plus a voxel for rounding) in front of the nearest depth under it: each voxel
+//   would fuse +1 into +1 at full weight and stay bit for bit as it is (fuse_q15 keeps 32767 at
+//   any weight >= 1). Exact, so no output changes; on the object scan it leaves about a third of
+//   the bricks unvisited once free space has been seen max_weight times.
 // - Along a row, voxel i sits at the row start plus a per-frame table i * step (one addition a
 //   coordinate). Projection, ray length and SDF are float with IEEE-exact operations only
 //   (+, -, *, /, sqrt, no fused multiply-add), so the scalar, AVX2 and NEON paths give the same
