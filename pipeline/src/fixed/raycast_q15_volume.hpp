@@ -88,6 +88,26 @@ class Volume {
            (w[sz_ + sy_] != 0) & (w[sz_ + sy_ + 1] != 0);
   }
 
+  // All 32 voxels of the six cells next to c's (one voxel along each axis) observed; c's
+  // indices must be at least 1 and at most n - 3 on every axis.
+  bool neighbourhood_observed(const Cell& c) const {
+    const std::uint8_t* w = weight_ + c.base;
+    const std::ptrdiff_t sy = static_cast<std::ptrdiff_t>(sy_), sz = static_cast<std::ptrdiff_t>(sz_);
+    bool all = true;
+    for (int dz = 0; dz <= 1; ++dz)
+      for (int dy = 0; dy <= 1; ++dy) {
+        const std::uint8_t* r = w + dy * sy + dz * sz;
+        all = all && (r[-1] != 0) & (r[0] != 0) & (r[1] != 0) & (r[2] != 0);  // x from -1 to 2
+      }
+    for (int d : {-1, 2})
+      for (int e = 0; e <= 1; ++e) {
+        const std::uint8_t* ry = w + d * sy + e * sz;  // y = -1 or 2, z = 0 or 1
+        const std::uint8_t* rz = w + e * sy + d * sz;  // z = -1 or 2, y = 0 or 1
+        all = all && (ry[0] != 0) & (ry[1] != 0) & (rz[0] != 0) & (rz[1] != 0);
+      }
+    return all;
+  }
+
   // Gradient of the trilinear field inside g's cell, in raw units per voxel (tsdf_cell_gradient).
   bool cell_gradient(const Eigen::Vector3f& g, Eigen::Vector3f& gradient) const {
     Cell c;
@@ -116,18 +136,42 @@ class Volume {
   }
 
   // Central differences one voxel either side (tsdf_gradient), in raw units per voxel: the
-  // points g +- one voxel along an axis have g's fractions, in the cells next to g's.
+  // points g +- one voxel along an axis have g's fractions, in the cells next to g's. Falls back
+  // to the gradient inside g's cell unless all six neighbouring cells are inside and observed.
+  // The six cells share 32 voxels: their weights are checked once, and each x-interpolated row
+  // value is formed once (20 of them instead of 24), each then in the same order of lerps as
+  // sample(), so the result is what six sample() calls give.
   bool gradient(const Eigen::Vector3f& g, Eigen::Vector3f& out) const {
     Cell c;
     if (!cell(g, c)) return false;
-    const int at[3] = {c.x, c.y, c.z};
-    const std::ptrdiff_t step[3] = {1, static_cast<std::ptrdiff_t>(sy_), static_cast<std::ptrdiff_t>(sz_)};
-    for (int axis = 0; axis < 3; ++axis) {
-      // Both neighbouring cells inside: cell index - 1 >= 0 and + 1 < n - 1.
-      if (at[axis] < 1 || at[axis] + 2 > n_[axis] - 1 || !observed(c, step[axis]) || !observed(c, -step[axis]))
-        return cell_gradient(g, out);
-      out[axis] = 0.5f * static_cast<float>(sample(c, step[axis]) - sample(c, -step[axis]));
-    }
+    // Both neighbouring cells inside: cell index - 1 >= 0 and + 1 < n - 1, on every axis.
+    if (c.x < 1 || c.y < 1 || c.z < 1 || c.x + 2 > n_.x() - 1 || c.y + 2 > n_.y() - 1 || c.z + 2 > n_.z() - 1 ||
+        !neighbourhood_observed(c))
+      return cell_gradient(g, out);
+    const std::ptrdiff_t sy = static_cast<std::ptrdiff_t>(sy_), sz = static_cast<std::ptrdiff_t>(sz_);
+    const std::int16_t* s = sdf_ + c.base;
+    // x-lerp of the row (dy, dz) starting dx voxels from the cell's corner.
+    const auto row = [&](int dx, int dy, int dz) {
+      const std::int16_t* r = s + dx + dy * sy + dz * sz;
+      return lerp_q12(r[0], r[1], c.fx);
+    };
+    // The y-then-z lerps of sample(), from the four rows of a cell.
+    const auto cell_value = [&](int r00, int r01, int r10, int r11) {
+      return lerp_q12(lerp_q12(r00, r01, c.fy), lerp_q12(r10, r11, c.fy), c.fz);
+    };
+    // Rows at x offset 0: y in -1..2 for z in 0..1, and z in -1, 2 for y in 0..1.
+    int core[4][2];  // [dy + 1][dz]
+    for (int dy = -1; dy <= 2; ++dy)
+      for (int dz = 0; dz <= 1; ++dz) core[dy + 1][dz] = row(0, dy, dz);
+    const int z_lo[2] = {row(0, 0, -1), row(0, 1, -1)}, z_hi[2] = {row(0, 0, 2), row(0, 1, 2)};
+    const int x_plus = cell_value(row(1, 0, 0), row(1, 1, 0), row(1, 0, 1), row(1, 1, 1));
+    const int x_minus = cell_value(row(-1, 0, 0), row(-1, 1, 0), row(-1, 0, 1), row(-1, 1, 1));
+    const int y_plus = cell_value(core[2][0], core[3][0], core[2][1], core[3][1]);
+    const int y_minus = cell_value(core[0][0], core[1][0], core[0][1], core[1][1]);
+    const int z_plus = cell_value(core[1][1], core[2][1], z_hi[0], z_hi[1]);
+    const int z_minus = cell_value(z_lo[0], z_lo[1], core[1][0], core[2][0]);
+    out = Eigen::Vector3f(0.5f * static_cast<float>(x_plus - x_minus), 0.5f * static_cast<float>(y_plus - y_minus),
+                          0.5f * static_cast<float>(z_plus - z_minus));
     return true;
   }
 
