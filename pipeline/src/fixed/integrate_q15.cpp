@@ -16,26 +16,27 @@
 namespace sf::pipe {
 namespace {
 
-using fixed_detail::IntegrateRowFn;
+using fixed_detail::BrickRows;
+using fixed_detail::IntegrateBrickFn;
 using fixed_detail::IntegrateRowParams;
 
 #if defined(__x86_64__) || defined(__i386__)
-IntegrateRowFn avx2_row() { return &fixed_detail::integrate_row_avx2; }
-IntegrateRowFn neon_row() { return nullptr; }
+IntegrateBrickFn avx2_brick() { return &fixed_detail::integrate_brick_avx2; }
+IntegrateBrickFn neon_brick() { return nullptr; }
 #elif defined(__aarch64__)
-IntegrateRowFn avx2_row() { return nullptr; }
-IntegrateRowFn neon_row() { return &fixed_detail::integrate_row_neon; }
+IntegrateBrickFn avx2_brick() { return nullptr; }
+IntegrateBrickFn neon_brick() { return &fixed_detail::integrate_brick_neon; }
 #else
-IntegrateRowFn avx2_row() { return nullptr; }
-IntegrateRowFn neon_row() { return nullptr; }
+IntegrateBrickFn avx2_brick() { return nullptr; }
+IntegrateBrickFn neon_brick() { return nullptr; }
 #endif
 
-// The row body for path; scalar when the path has none here or this CPU lacks it.
-IntegrateRowFn row_for(SimdPath path) {
-  IntegrateRowFn fn = nullptr;
-  if (path == SimdPath::avx2 && simd_path_available(path)) fn = avx2_row();
-  if (path == SimdPath::neon && simd_path_available(path)) fn = neon_row();
-  return fn ? fn : &fixed_detail::integrate_row_scalar;
+// The brick body for path; scalar when the path has none here or this CPU lacks it.
+IntegrateBrickFn brick_for(SimdPath path) {
+  IntegrateBrickFn fn = nullptr;
+  if (path == SimdPath::avx2 && simd_path_available(path)) fn = avx2_brick();
+  if (path == SimdPath::neon && simd_path_available(path)) fn = neon_brick();
+  return fn ? fn : &fixed_detail::integrate_brick_scalar;
 }
 
 // The five half-spaces a voxel must be in to be updated, as linear functions of its camera-frame
@@ -202,7 +203,7 @@ void tsdf_integrate_q15(TsdfVolume& volume, BrickGrid& bricks, ImageView<const s
     p.lane_y[i] = o.y();
     p.lane_z[i] = o.z();
   }
-  const IntegrateRowFn row_fn = row_for(path);
+  const IntegrateBrickFn brick_fn = brick_for(path);
 
   // Culling by linear functions f(p_cam) = a . p_cam + b over a box of voxel centres: the box's
   // largest value is f(centre) + sum |a . half-edge|; the box is out when that is negative.
@@ -239,23 +240,32 @@ void tsdf_integrate_q15(TsdfVolume& volume, BrickGrid& bricks, ImageView<const s
         if (brick_fate(corners, saturated, K, tiles, volume.truncation(), h.minCoeff(), p.metres_per_unit) ==
             BrickFate::unchanged)
           continue;
-        const int count = v1.x() - v0.x();
         // Row setup by additions from the brick's first row (culling value and camera-frame
         // start), instead of a 6x3 and a 3x3 product per row.
         const Eigen::Vector3f c00 = volume.voxel_center(v0.x(), v0.y(), v0.z());
         const Eigen::Matrix<float, 6, 1> f00 =
             a_vol * (c00 + Eigen::Vector3f(row_half, 0.0f, 0.0f)) + b_vol + row_reach;
         const Eigen::Matrix<float, 6, 1> df_y = a_vol.col(1) * h.y(), df_z = a_vol.col(2) * h.z();
-        bool touched = false;
-        for (int z = v0.z(); z < v1.z(); ++z)
-          for (int y = v0.y(); y < v1.y(); ++y) {
-            const float oy = static_cast<float>(y - v0.y()), oz = static_cast<float>(z - v0.z());
-            if (((f00 + df_y * oy + df_z * oz).array() < 0.0f).any()) continue;
-            const Eigen::Vector3f p0 = lo_cam + edge_y * oy + edge_z * oz;
-            const std::size_t i = volume.index(v0.x(), y, z);
-            row_fn(p, p0.x(), p0.y(), p0.z(), count, sdf + i, weight + i);
-            touched = true;
-          }
+        BrickRows rows;
+        for (int i = 0; i < 3; ++i) {
+          rows.start[i] = lo_cam[i];
+          rows.edge_y[i] = edge_y[i];
+          rows.edge_z[i] = edge_z[i];
+        }
+        for (int i = 0; i < 6; ++i) {
+          rows.cull[i] = f00[i];
+          rows.cull_y[i] = df_y[i];
+          rows.cull_z[i] = df_z[i];
+        }
+        rows.count = v1.x() - v0.x();
+        rows.rows_y = v1.y() - v0.y();
+        rows.rows_z = v1.z() - v0.z();
+        rows.stride_y = static_cast<std::ptrdiff_t>(n.x());
+        rows.stride_z = static_cast<std::ptrdiff_t>(n.x()) * n.y();
+        const std::size_t first = volume.index(v0.x(), v0.y(), v0.z());
+        rows.sdf = sdf + first;
+        rows.weight = weight + first;
+        const bool touched = brick_fn(p, rows);
         if (!touched) continue;  // no row ran: the brick and its skip flags are unchanged
         bricks.set_brick(bx, by, bz, BrickGrid::scan_brick(volume, bx, by, bz));
         lo = lo.cwiseMin(Eigen::Vector3i(bx, by, bz));

@@ -1,5 +1,5 @@
-// The NEON row body of tsdf_integrate_q15: one brick row (8 voxels) as two 4-lane float halves,
-// fused as 8 int16 lanes. Compiled only for aarch64, where NEON is always present.
+// The NEON brick body of tsdf_integrate_q15: each brick row (8 voxels) as two 4-lane float
+// halves, fused as 8 int16 lanes. Compiled only for aarch64, where NEON is always present.
 #if defined(__aarch64__)
 
 #if defined(__clang__)
@@ -54,14 +54,9 @@ void sample4(const IntegrateRowParams& p, int i, float x0, float y0, float z0, u
   fresh = vmaxq_s32(vcvtnq_s32_f32(scaled), vdupq_n_s32(-32767));  // round to nearest even
 }
 
-}  // namespace
-
-void integrate_row_neon(const IntegrateRowParams& p, float x0, float y0, float z0, int count, std::int16_t* sdf,
-                        std::uint8_t* weight) {
-  if (count < 8) {
-    integrate_row_scalar(p, x0, y0, z0, count, sdf, weight);
-    return;
-  }
+// One row of 8 voxels starting at camera-frame (x0, y0, z0).
+inline void integrate_row_neon(const IntegrateRowParams& p, float x0, float y0, float z0, std::int16_t* sdf,
+                               std::uint8_t* weight) {
   uint32x4_t ok_lo, ok_hi;
   int32x4_t fresh_lo, fresh_hi;
   sample4(p, 0, x0, y0, z0, ok_lo, fresh_lo);
@@ -85,6 +80,24 @@ void integrate_row_neon(const IntegrateRowParams& p, float x0, float y0, float z
   const uint16x8_t w_next = vminq_u16(vaddq_u16(w16, vdupq_n_u16(1)), vdupq_n_u16(static_cast<std::uint16_t>(p.max_weight)));
   vst1q_s16(sdf, vbslq_s16(ok, fused, old));
   vst1_u8(weight, vmovn_u16(vbslq_u16(ok, w_next, w16)));
+}
+
+}  // namespace
+
+bool integrate_brick_neon(const IntegrateRowParams& p, const BrickRows& b) {
+  bool touched = false;
+  for (int k = 0; k < b.rows_z; ++k)
+    for (int j = 0; j < b.rows_y; ++j) {
+      float x, y, z;
+      if (!row_start(b, j, k, x, y, z)) continue;
+      const std::ptrdiff_t at = j * b.stride_y + k * b.stride_z;
+      if (b.count == kRowMax)
+        integrate_row_neon(p, x, y, z, b.sdf + at, b.weight + at);
+      else  // a row cut by the volume's border
+        integrate_row_scalar(p, x, y, z, b.count, b.sdf + at, b.weight + at);
+      touched = true;
+    }
+  return touched;
 }
 
 }  // namespace sf::pipe::fixed_detail

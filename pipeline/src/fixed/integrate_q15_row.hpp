@@ -4,6 +4,7 @@
 // floating-point contraction off first, so a * b + c rounds twice on every path.
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 
 namespace sf::pipe::fixed_detail {
@@ -66,9 +67,33 @@ inline void integrate_voxel_q15(const IntegrateRowParams& p, float x, float y, f
   weight = static_cast<std::uint8_t>(std::min(w + 1, p.max_weight));
 }
 
-// A row of count <= kRowMax voxels starting at camera-frame (x0, y0, z0).
-using IntegrateRowFn = void (*)(const IntegrateRowParams& p, float x0, float y0, float z0, int count,
-                                std::int16_t* sdf, std::uint8_t* weight);
+// The rows of one brick: row (j, k) starts at camera-frame start + j * edge_y + k * edge_z and
+// holds count <= kRowMax voxels at sdf / weight + j * stride_y + k * stride_z. It is culled when
+// one of its six frustum values cull + j * cull_y + k * cull_z is negative (tsdf_integrate_q15).
+struct BrickRows {
+  float start[3] = {}, edge_y[3] = {}, edge_z[3] = {};
+  float cull[6] = {}, cull_y[6] = {}, cull_z[6] = {};
+  int count = 0, rows_y = 0, rows_z = 0;
+  std::ptrdiff_t stride_y = 0, stride_z = 0;
+  std::int16_t* sdf = nullptr;
+  std::uint8_t* weight = nullptr;
+};
+
+// Row (j, k)'s camera-frame start, or false when the row is culled. The same float operations
+// on every path, so that all of them visit the same rows.
+inline bool row_start(const BrickRows& b, int j, int k, float& x, float& y, float& z) {
+  const float oy = static_cast<float>(j), oz = static_cast<float>(k);
+  bool inside = true;
+  for (int i = 0; i < 6; ++i) inside = inside && !(b.cull[i] + b.cull_y[i] * oy + b.cull_z[i] * oz < 0.0f);
+  if (!inside) return false;
+  x = b.start[0] + b.edge_y[0] * oy + b.edge_z[0] * oz;
+  y = b.start[1] + b.edge_y[1] * oy + b.edge_z[1] * oz;
+  z = b.start[2] + b.edge_y[2] * oy + b.edge_z[2] * oz;
+  return true;
+}
+
+// Integrates every row of the brick that is not culled; true when at least one row ran.
+using IntegrateBrickFn = bool (*)(const IntegrateRowParams& p, const BrickRows& b);
 
 inline void integrate_row_scalar(const IntegrateRowParams& p, float x0, float y0, float z0, int count,
                                  std::int16_t* sdf, std::uint8_t* weight) {
@@ -76,10 +101,22 @@ inline void integrate_row_scalar(const IntegrateRowParams& p, float x0, float y0
     integrate_voxel_q15(p, x0 + p.lane_x[i], y0 + p.lane_y[i], z0 + p.lane_z[i], sdf[i], weight[i]);
 }
 
-// Defined only where the instruction set exists (integrate_q15_avx2.cpp, integrate_q15_neon.cpp).
-void integrate_row_avx2(const IntegrateRowParams& p, float x0, float y0, float z0, int count, std::int16_t* sdf,
-                        std::uint8_t* weight);
-void integrate_row_neon(const IntegrateRowParams& p, float x0, float y0, float z0, int count, std::int16_t* sdf,
-                        std::uint8_t* weight);
+inline bool integrate_brick_scalar(const IntegrateRowParams& p, const BrickRows& b) {
+  bool touched = false;
+  for (int k = 0; k < b.rows_z; ++k)
+    for (int j = 0; j < b.rows_y; ++j) {
+      float x, y, z;
+      if (!row_start(b, j, k, x, y, z)) continue;
+      const std::ptrdiff_t at = j * b.stride_y + k * b.stride_z;
+      integrate_row_scalar(p, x, y, z, b.count, b.sdf + at, b.weight + at);
+      touched = true;
+    }
+  return touched;
+}
+
+// Defined only where the instruction set exists (integrate_q15_avx2.cpp, integrate_q15_neon.cpp):
+// the same rows as integrate_brick_scalar, each through the path's 8-voxel row body.
+bool integrate_brick_avx2(const IntegrateRowParams& p, const BrickRows& b);
+bool integrate_brick_neon(const IntegrateRowParams& p, const BrickRows& b);
 
 }  // namespace sf::pipe::fixed_detail
