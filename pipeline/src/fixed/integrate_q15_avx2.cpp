@@ -112,24 +112,24 @@ __attribute__((target("avx2,fma"))) inline void integrate_row_avx2(const Integra
   _mm_storel_epi64(reinterpret_cast<__m128i*>(weight), _mm_packus_epi16(w_out, w_out));
 }
 
+struct Avx2Row {
+  const IntegrateRowParams& p;
+  const Avx2Constants& k;
+  __attribute__((target("avx2,fma"))) void operator()(float x0, float y0, float z0, int count, std::int16_t* sdf,
+                                                      std::uint8_t* weight) const {
+    if (count == kRowMax)
+      integrate_row_avx2(p, k, x0, y0, z0, sdf, weight);
+    else  // a row cut by the volume's border
+      integrate_row_scalar(p, x0, y0, z0, count, sdf, weight);
+  }
+};
+
 }  // namespace
 
 __attribute__((target("avx2,fma"))) bool integrate_brick_avx2(const IntegrateRowParams& p, const BrickRows& b) {
   Avx2Constants k;
   load_constants(p, k);
-  bool touched = false;
-  for (int kz = 0; kz < b.rows_z; ++kz)
-    for (int j = 0; j < b.rows_y; ++j) {
-      float x, y, z;
-      if (!row_start(b, j, kz, x, y, z)) continue;
-      const std::ptrdiff_t at = j * b.stride_y + kz * b.stride_z;
-      if (b.count == kRowMax)
-        integrate_row_avx2(p, k, x, y, z, b.sdf + at, b.weight + at);
-      else  // a row cut by the volume's border
-        integrate_row_scalar(p, x, y, z, b.count, b.sdf + at, b.weight + at);
-      touched = true;
-    }
-  return touched;
+  return for_each_row(b, Avx2Row{p, k});
 }
 
 }  // namespace sf::pipe::fixed_detail

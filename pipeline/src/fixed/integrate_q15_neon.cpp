@@ -82,23 +82,19 @@ inline void integrate_row_neon(const IntegrateRowParams& p, float x0, float y0, 
   vst1_u8(weight, vmovn_u16(vbslq_u16(ok, w_next, w16)));
 }
 
+struct NeonRow {
+  const IntegrateRowParams& p;
+  void operator()(float x0, float y0, float z0, int count, std::int16_t* sdf, std::uint8_t* weight) const {
+    if (count == kRowMax)
+      integrate_row_neon(p, x0, y0, z0, sdf, weight);
+    else  // a row cut by the volume's border
+      integrate_row_scalar(p, x0, y0, z0, count, sdf, weight);
+  }
+};
+
 }  // namespace
 
-bool integrate_brick_neon(const IntegrateRowParams& p, const BrickRows& b) {
-  bool touched = false;
-  for (int k = 0; k < b.rows_z; ++k)
-    for (int j = 0; j < b.rows_y; ++j) {
-      float x, y, z;
-      if (!row_start(b, j, k, x, y, z)) continue;
-      const std::ptrdiff_t at = j * b.stride_y + k * b.stride_z;
-      if (b.count == kRowMax)
-        integrate_row_neon(p, x, y, z, b.sdf + at, b.weight + at);
-      else  // a row cut by the volume's border
-        integrate_row_scalar(p, x, y, z, b.count, b.sdf + at, b.weight + at);
-      touched = true;
-    }
-  return touched;
-}
+bool integrate_brick_neon(const IntegrateRowParams& p, const BrickRows& b) { return for_each_row(b, NeonRow{p}); }
 
 }  // namespace sf::pipe::fixed_detail
 

@@ -101,17 +101,32 @@ inline void integrate_row_scalar(const IntegrateRowParams& p, float x0, float y0
     integrate_voxel_q15(p, x0 + p.lane_x[i], y0 + p.lane_y[i], z0 + p.lane_z[i], sdf[i], weight[i]);
 }
 
-inline bool integrate_brick_scalar(const IntegrateRowParams& p, const BrickRows& b) {
+// Calls row(x0, y0, z0, count, sdf, weight) for every row of b that is not culled; true when one
+// ran. Always inlined, so that a path's row body (a class whose call operator carries the path's
+// target attribute) is inlined in turn into that path's brick function.
+template <typename Row>
+__attribute__((always_inline)) inline bool for_each_row(const BrickRows& b, const Row& row) {
   bool touched = false;
   for (int k = 0; k < b.rows_z; ++k)
     for (int j = 0; j < b.rows_y; ++j) {
       float x, y, z;
       if (!row_start(b, j, k, x, y, z)) continue;
       const std::ptrdiff_t at = j * b.stride_y + k * b.stride_z;
-      integrate_row_scalar(p, x, y, z, b.count, b.sdf + at, b.weight + at);
+      row(x, y, z, b.count, b.sdf + at, b.weight + at);
       touched = true;
     }
   return touched;
+}
+
+struct ScalarRow {
+  const IntegrateRowParams& p;
+  void operator()(float x0, float y0, float z0, int count, std::int16_t* sdf, std::uint8_t* weight) const {
+    integrate_row_scalar(p, x0, y0, z0, count, sdf, weight);
+  }
+};
+
+inline bool integrate_brick_scalar(const IntegrateRowParams& p, const BrickRows& b) {
+  return for_each_row(b, ScalarRow{p});
 }
 
 // Defined only where the instruction set exists (integrate_q15_avx2.cpp, integrate_q15_neon.cpp):
