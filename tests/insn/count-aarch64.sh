@@ -14,50 +14,48 @@ binary=build/aarch64/tests/sf_insn_per_frame
 [ -f "$plugin" ] || { echo "count-aarch64: no qemu plugin at $plugin" >&2; exit 1; }
 
 frames=12
+# One run an engine, with a mark after each stage too (insn_per_frame.cpp, kStageMarkBase): a
+# frame's stage marks come before its own frame mark, so a frame's count is the sum of its marks
+# and a stage's is its own mark (the median over the frames that ran it). extra: more env.
 run() {  # label, engine, extra env
   local label=$1 engine=$2
   shift 2
   local log
-  log=$(env -i "$@" qemu-aarch64 -L "$sysroot" -plugin "$plugin" "$binary" "$dir" "$frames" "$engine" 2>&1 >/dev/null)
-  # "mark <id>: <instructions since the previous mark> (total T)"; mark i+1 is frame i.
-  echo "$log" | awk '$1 == "mark" { id = $2; sub(":", "", id); id += 0; if (id >= 3 && id <= 12) print $3 }' | sort -n |
-    awk -v label="$label" '
-      { v[++n] = $1 }
-      END {
-        if (n == 0) { print label ": no markers (is the plugin loaded?)"; exit 1 }
-        median = (n % 2) ? v[(n + 1) / 2] : (v[n / 2] + v[n / 2 + 1]) / 2
-        printf "%-14s median %.1f M instructions/frame over frames 2-11 (min %.1f M, max %.1f M)\n",
-               label, median / 1e6, v[1] / 1e6, v[n] / 1e6
-      }'
+  log=$(env -i SCANFORGE_INSN_STAGES=1 "$@" qemu-aarch64 -L "$sysroot" -plugin "$plugin" "$binary" "$dir" "$frames" "$engine" 2>&1 >/dev/null)
+  # "mark <id>: <instructions since the previous mark> (total T)"; mark i+1 ends frame i.
+  echo "$log" | awk -v label="$label" '
+    function median(a, n,   i, j, t) {
+      for (i = 1; i <= n; ++i) for (j = i + 1; j <= n; ++j) if (a[j] < a[i]) { t = a[i]; a[i] = a[j]; a[j] = t }
+      return (n % 2) ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
+    }
+    $1 == "mark" {
+      id = $2; sub(":", "", id); id += 0
+      if (id >= 2000000) next  # kernel marks (SCANFORGE_INSN_KERNELS)
+      frame += $3
+      if (id >= 1000000) { pending[id - 1000000] = $3; next }
+      if (id >= 3 && id <= 12) {
+        totals[++n] = frame
+        for (s = 0; s < 4; ++s) if (s in pending) { k = ++count[s]; vals[s, k] = pending[s] }
+      }
+      frame = 0
+      delete pending
+    }
+    END {
+      if (n == 0) { print label ": no markers (is the plugin loaded?)"; exit 1 }
+      m = median(totals, n)
+      printf "%-14s median %.1f M instructions/frame over frames 2-11 (min %.1f M, max %.1f M)\n",
+             label, m / 1e6, totals[1] / 1e6, totals[n] / 1e6
+      split("preprocess track integrate raycast", name, " ")
+      line = sprintf("%-14s stages (median M instructions)", "")
+      for (s = 0; s < 4; ++s) {
+        delete a
+        for (k = 1; k <= count[s]; ++k) a[k] = vals[s, k]
+        line = line sprintf(" %s %.1f", name[s + 1], count[s] ? median(a, count[s]) / 1e6 : 0)
+      }
+      print line
+    }'
   echo "$log" | grep '^shares:' | sed 's/^/               time /'
 }
-# Per stage: a second run with a mark after each stage (insn_per_frame.cpp, kStageMarkBase);
-# a frame's stage marks come before its own frame mark.
-stages() {  # label, engine, extra env
-  local label=$1 engine=$2
-  shift 2
-  env -i SCANFORGE_INSN_STAGES=1 "$@" qemu-aarch64 -L "$sysroot" -plugin "$plugin" "$binary" "$dir" "$frames" "$engine" 2>&1 >/dev/null |
-    awk -v label="$label" '
-      function median(stage,   n, i, j, t, a) {
-        n = count[stage]
-        for (i = 1; i <= n; ++i) a[i] = vals[stage, i]
-        for (i = 1; i <= n; ++i) for (j = i + 1; j <= n; ++j) if (a[j] < a[i]) { t = a[i]; a[i] = a[j]; a[j] = t }
-        return n == 0 ? 0 : ((n % 2) ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2)
-      }
-      $1 == "mark" {
-        id = $2; sub(":", "", id); id += 0
-        if (id >= 1000000) { pending[id - 1000000] = $3; next }
-        if (id >= 3 && id <= 12) for (s = 0; s < 4; ++s) if (s in pending) vals[s, ++count[s]] = pending[s]
-        delete pending
-      }
-      END {
-        split("preprocess track integrate raycast", name, " ")
-        line = sprintf("%-14s stages (median M instructions)", label)
-        for (s = 0; s < 4; ++s) line = line sprintf(" %s %.1f", name[s + 1], median(s) / 1e6)
-        print line
-      }'
-}
 run fixed-neon fixed
-stages fixed-neon fixed
 run fixed-scalar fixed SCANFORGE_FORCE_SCALAR=1
 run float-ref float-ref
