@@ -488,6 +488,60 @@ TEST(FixedIcp, RefusesAFrameLargerThanItsScratch) {
   EXPECT_NE(std::string(r.reason).find("init"), std::string::npos);
 }
 
+// Packing the live points (NEON has a body of its own): every path packs the same valid
+// vertices with valid normals, in raster order, with the same weights, bit for bit, and counts
+// the same valid vertices; at pixel counts around the vector width, with holes in vertices and
+// in normals alone, all valid and all holes.
+TEST(FixedIcp, EveryPathPacksTheSameLivePoints) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> unit(-1.0f, 1.0f), depth(0.3f, 12.0f), chance(0.0f, 1.0f);
+  int compared = 0;
+  for (int width : {3, 4, 5, 7, 8, 9, 31, 33}) {
+    for (float hole_rate : {0.0f, 0.15f, 1.0f}) {
+      const int height = 6;
+      MapPyramid live;
+      live.init(width, height);
+      for (SurfaceMaps& maps : live.levels)
+        for (std::size_t p = 0; p < maps.vertices.size(); ++p) {
+          const float z = depth(rng);
+          maps.vertices.data()[p] = chance(rng) < hole_rate ? invalid_point() : Eigen::Vector3f(z * unit(rng), z * unit(rng), z);
+          maps.normals.data()[p] = chance(rng) < hole_rate ? invalid_point()
+                                                           : Eigen::Vector3f(unit(rng), unit(rng), -1.0f).normalized();
+        }
+      for (bool weight_by_depth : {true, false}) {
+        IcpConfig config;
+        config.weight_by_depth_noise = weight_by_depth;
+        IcpFast scalar, simd;
+        scalar.init(width, height);
+        simd.init(width, height);
+        const TrackResult want = scalar.track(live, live, testing::test_intrinsics(width, height), Pose::Identity(),
+                                              Pose::Identity(), config, SimdPath::scalar);
+        for (SimdPath path : kSimdPaths) {
+          if (!simd_path_available(path)) continue;
+          SCOPED_TRACE(std::string(to_string(path)) + " width " + std::to_string(width) + " holes " +
+                       std::to_string(hole_rate) + (weight_by_depth ? " weighted" : ""));
+          const TrackResult got = simd.track(live, live, testing::test_intrinsics(width, height), Pose::Identity(),
+                                             Pose::Identity(), config, path);
+          EXPECT_EQ(got.valid_pixels, want.valid_pixels);
+          for (int level = 0; level < MapPyramid::kLevels; ++level) {
+            const IcpPoints& a = simd.points(level);
+            const IcpPoints& b = scalar.points(level);
+            ASSERT_EQ(a.count, b.count) << "level " << level;
+            const float* columns_a[7] = {a.vx, a.vy, a.vz, a.nx, a.ny, a.nz, a.w};
+            const float* columns_b[7] = {b.vx, b.vy, b.vz, b.nx, b.ny, b.nz, b.w};
+            for (int c = 0; c < 7; ++c)
+              for (int i = 0; i < a.count; ++i)
+                ASSERT_EQ(columns_a[c][i], columns_b[c][i]) << "level " << level << " column " << c << " point " << i;
+            compared += a.count;
+          }
+        }
+      }
+    }
+  }
+  if (compared == 0) GTEST_SKIP() << "no SIMD path on this CPU";
+  EXPECT_GT(compared, 1000);
+}
+
 // --- downsample_maps_f32 ----------------------------------------------------------------------
 
 bool same_float(float a, float b) { return (std::isnan(a) && std::isnan(b)) || a == b; }

@@ -68,19 +68,23 @@ inline bool row_at(const IcpPoints& pts, int i, const IcpModelView& model, const
 }
 
 using ReduceFn = IcpSums (*)(const IcpPoints&, const IcpModelView&, const IcpStep&, bool);
+using PackFn = int (*)(const SurfaceMaps&, bool, float* const[7], std::size_t&);
 
 #if defined(__x86_64__) || defined(__i386__)
 constexpr ReduceFn kReduceSse41 = icp_fast::reduce_sse41;
 constexpr ReduceFn kReduceAvx2 = icp_fast::reduce_avx2;
 constexpr ReduceFn kReduceNeon = nullptr;
+constexpr PackFn kPackNeon = nullptr;
 #elif defined(__aarch64__)
 constexpr ReduceFn kReduceSse41 = nullptr;
 constexpr ReduceFn kReduceAvx2 = nullptr;
 constexpr ReduceFn kReduceNeon = icp_fast::reduce_neon;
+constexpr PackFn kPackNeon = icp_fast::pack_neon;
 #else
 constexpr ReduceFn kReduceSse41 = nullptr;
 constexpr ReduceFn kReduceAvx2 = nullptr;
 constexpr ReduceFn kReduceNeon = nullptr;
+constexpr PackFn kPackNeon = nullptr;
 #endif
 
 IcpSums reduce_all_scalar(const IcpPoints& points, const IcpModelView& model, const IcpStep& step, bool normal_equations) {
@@ -142,6 +146,29 @@ void reduce_scalar(const IcpPoints& points, int begin, int end, const IcpModelVi
   flush(partial, total);
 }
 
+int pack_scalar(const SurfaceMaps& live, std::size_t begin, std::size_t end, bool weight_by_depth, float* const out[7],
+                std::size_t& n) {
+  const Eigen::Vector3f* vertices = live.vertices.data();
+  const Eigen::Vector3f* normals = live.normals.data();
+  int valid = 0;
+  for (std::size_t p = begin; p < end; ++p) {
+    const Eigen::Vector3f& v = vertices[p];
+    if (!is_valid(v)) continue;
+    ++valid;
+    const Eigen::Vector3f& nrm = normals[p];
+    if (!is_valid(nrm)) continue;
+    out[0][n] = v.x();
+    out[1][n] = v.y();
+    out[2][n] = v.z();
+    out[3][n] = nrm.x();
+    out[4][n] = nrm.y();
+    out[5][n] = nrm.z();
+    out[6][n] = weight_by_depth ? depth_noise_weight(v.z()) : 1.0f;
+    ++n;
+  }
+  return valid;
+}
+
 }  // namespace icp_fast
 
 bool icp_fast_row(const IcpPoints& points, int i, const IcpModelView& model, const IcpStep& step, IcpFastRow& row) {
@@ -192,31 +219,16 @@ void IcpFast::init(int width, int height) {
   points_ = {};
 }
 
-int IcpFast::pack_level(const SurfaceMaps& live, int level, bool weight_by_depth) {
+int IcpFast::pack_level(const SurfaceMaps& live, int level, bool weight_by_depth, SimdPath path) {
   const std::size_t cap = capacity_[static_cast<std::size_t>(level)];
   float* base = scratch_.data() + offset_[static_cast<std::size_t>(level)];
   float* out[7];
   for (std::size_t k = 0; k < 7; ++k) out[k] = base + k * cap;
-  const Eigen::Vector3f* vertices = live.vertices.data();
-  const Eigen::Vector3f* normals = live.normals.data();
-  const std::size_t size = live.vertices.size();
-  int valid = 0;
   std::size_t n = 0;
-  for (std::size_t p = 0; p < size; ++p) {
-    const Eigen::Vector3f& v = vertices[p];
-    if (!is_valid(v)) continue;
-    ++valid;
-    const Eigen::Vector3f& nrm = normals[p];
-    if (!is_valid(nrm)) continue;
-    out[0][n] = v.x();
-    out[1][n] = v.y();
-    out[2][n] = v.z();
-    out[3][n] = nrm.x();
-    out[4][n] = nrm.y();
-    out[5][n] = nrm.z();
-    out[6][n] = weight_by_depth ? depth_noise_weight(v.z()) : 1.0f;
-    ++n;
-  }
+  PackFn pack = nullptr;
+  if (path == SimdPath::neon && simd_path_available(path)) pack = kPackNeon;
+  const int valid = pack != nullptr ? pack(live, weight_by_depth, out, n)
+                                    : icp_fast::pack_scalar(live, 0, live.vertices.size(), weight_by_depth, out, n);
   points_[static_cast<std::size_t>(level)] = {out[0], out[1], out[2], out[3], out[4], out[5], out[6], static_cast<int>(n)};
   return valid;
 }
@@ -235,7 +247,8 @@ TrackResult IcpFast::track(const MapPyramid& frame, const MapPyramid& model, con
   const Pose T_model_cam_from_volume = T_volume_from_model_cam.inverse();
   int valid_level0 = 0;
   for (int level = 0; level < MapPyramid::kLevels; ++level) {
-    const int valid = pack_level(frame.levels[static_cast<std::size_t>(level)], level, config.weight_by_depth_noise);
+    const int valid =
+        pack_level(frame.levels[static_cast<std::size_t>(level)], level, config.weight_by_depth_noise, path);
     if (level == 0) valid_level0 = valid;
   }
 

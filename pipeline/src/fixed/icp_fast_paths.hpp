@@ -26,6 +26,14 @@ IcpSums reduce_avx2(const IcpPoints& points, const IcpModelView& model, const Ic
 IcpSums reduce_sse41(const IcpPoints& points, const IcpModelView& model, const IcpStep& step, bool normal_equations);
 IcpSums reduce_neon(const IcpPoints& points, const IcpModelView& model, const IcpStep& step, bool normal_equations);
 
+// IcpFast's packing of a level's live points (vertex and normal valid) into SoA columns out[0..6]
+// (vx vy vz nx ny nz w), appended at n; returns the valid vertices seen. The scalar body packs
+// pixels [begin, end); the NEON body all of them, 4 at a time, and a group with a hole in it
+// by the scalar body (so both compute every weight alike).
+int pack_scalar(const SurfaceMaps& live, std::size_t begin, std::size_t end, bool weight_by_depth, float* const out[7],
+                std::size_t& n);
+int pack_neon(const SurfaceMaps& live, bool weight_by_depth, float* const out[7], std::size_t& n);
+
 // downsample_maps_f32's bodies: coarse pixels [x_begin, x_end) of row y; all rows (NEON).
 void downsample_scalar(const SurfaceMaps& fine, SurfaceMaps& coarse, int y, int x_begin, int x_end);
 void downsample_neon(const SurfaceMaps& fine, SurfaceMaps& coarse);

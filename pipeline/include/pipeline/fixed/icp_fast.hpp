@@ -133,7 +133,8 @@ class IcpFast {
 
  private:
   // Packs a level's valid live points into its scratch; returns valid vertices (for the verdict).
-  int pack_level(const SurfaceMaps& live, int level, bool weight_by_depth);
+  // Every path packs the same floats (NEON has a body of its own, tested against the scalar one).
+  int pack_level(const SurfaceMaps& live, int level, bool weight_by_depth, SimdPath path);
 
   std::vector<float> scratch_;
   std::array<std::size_t, MapPyramid::kLevels> capacity_{};  // points per level
