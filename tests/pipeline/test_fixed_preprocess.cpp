@@ -281,6 +281,41 @@ TEST(FixedBilateral, EverySimdPathEqualsScalarAroundTheVectorWidthWithEdgeValues
   }
 }
 
+TEST(FixedBilateral, EverySimdPathEqualsScalarAtEveryRadiusAndBorder) {
+  // Every radius (NEON unrolls some and loops for the others), widths around its 16-pixel step
+  // (the last step overlaps), images lower than a window (rows clipped at the top and bottom),
+  // and two inputs: the edge values (with samples of 1, near enough to 0 that a hole would get
+  // a weight unless tested) and deep samples only (where NEON leaves the hole test out).
+  int ran = 0;
+  for (int r = 0; r <= kMaxBilateralRadius; ++r) {
+    BilateralU16Tables t;
+    ASSERT_TRUE(init_bilateral_u16_tables(r, 4.5f, 0.03f, t));
+    for (const int w : {15, 16, 17, 31, 32, 33, 47}) {
+      for (const int h : {1, 2 * r + 2}) {
+        for (const bool deep : {false, true}) {
+          Image<std::uint16_t> in = bilateral_edge_input(w, h, t, static_cast<unsigned>(w * 31 + r));
+          if (deep)
+            for (std::size_t i = 0; i < in.size(); ++i)
+              if (in.data()[i] != 0 && in.data()[i] < 4000) in.data()[i] = 0;
+          Image<std::uint16_t> scalar(w, h), simd(w, h);
+          ASSERT_TRUE(bilateral_u16(in.view(), t, scalar.view(), SimdPath::scalar));
+          for (const SimdPath path : kSimdPaths) {
+            if (!simd_path_available(path)) continue;
+            ++ran;
+            simd.fill(1);
+            ASSERT_TRUE(bilateral_u16(in.view(), t, simd.view(), path));
+            for (int y = 0; y < h; ++y)
+              for (int x = 0; x < w; ++x)
+                ASSERT_EQ(simd.at(x, y), scalar.at(x, y)) << to_string(path) << " r " << r << " w " << w << " h " << h
+                                                          << (deep ? " deep" : "") << " at " << x << "," << y;
+          }
+        }
+      }
+    }
+  }
+  if (ran == 0) GTEST_SKIP() << unavailable(SimdPath::avx2) << "; neither is " << to_string(SimdPath::neon);
+}
+
 TEST(FixedBilateral, EveryPathAvailableOrSkippedSayingWhy) {
   const BilateralU16Tables t = default_tables();
   const Image<std::uint16_t> in = bilateral_edge_input(40, 12, t, 3);
