@@ -210,7 +210,8 @@ void BM_RaycastFloatRef(benchmark::State& state) {
 }
 
 // hinted: with the last warm-up frame's depth as the ray depth hint, as the pipeline raycasts.
-void raycast_q15(benchmark::State& state, pipe::SimdPath path, bool hinted) {
+// bounded: with the tile depth bound from the bricks (as the pipeline raycasts).
+void raycast_q15(benchmark::State& state, pipe::SimdPath path, bool hinted, bool bounded = true) {
   const Sequence& seq = sequence(static_cast<Scene>(state.range(0)));
   if (skip_if_missing(state, seq)) return;
   pipe::SurfaceMaps maps;
@@ -220,7 +221,7 @@ void raycast_q15(benchmark::State& state, pipe::SimdPath path, bool hinted) {
   for (auto _ : state) {
     stats = pipe::raycast_q15(seq.model, seq.bricks, seq.K_compute, seq.T_volume_from_cam[kWarmupFrames - 1],
                               seq.config.preprocess.min_depth_m, seq.config.preprocess.max_depth_m,
-                              seq.config.raycast, maps, path, hinted ? &hint : nullptr);
+                              seq.config.raycast, maps, path, hinted ? &hint : nullptr, bounded);
     benchmark::DoNotOptimize(maps.vertices.data());
     benchmark::ClobberMemory();
   }
@@ -229,11 +230,15 @@ void raycast_q15(benchmark::State& state, pipe::SimdPath path, bool hinted) {
     state.counters["hinted_frac"] = static_cast<double>(stats.hinted) / static_cast<double>(pixels(seq.K_compute));
     state.counters["fallback_frac"] = static_cast<double>(stats.fallbacks) / static_cast<double>(pixels(seq.K_compute));
   }
+  if (bounded)
+    state.counters["bounded_out_frac"] =
+        static_cast<double>(stats.bounded_out) / static_cast<double>(pixels(seq.K_compute));
   state.SetLabel(pipe::to_string(path));
 }
 void BM_RaycastQ15Scalar(benchmark::State& state) { raycast_q15(state, pipe::SimdPath::scalar, false); }
 void BM_RaycastQ15Simd(benchmark::State& state) { raycast_q15(state, simd_path(), false); }
 void BM_RaycastQ15Hinted(benchmark::State& state) { raycast_q15(state, simd_path(), true); }
+void BM_RaycastQ15HintedUnbounded(benchmark::State& state) { raycast_q15(state, simd_path(), true, false); }
 
 // --- marching cubes ----------------------------------------------------------------------------
 // The whole warm-up model. Items: voxels. The mesh is reused between iterations.
@@ -271,6 +276,7 @@ BENCHMARK(BM_RaycastFloatRef)->ArgName("object")->Arg(0)->Arg(1)->Unit(benchmark
 BENCHMARK(BM_RaycastQ15Scalar)->ArgName("object")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(0.5);
 BENCHMARK(BM_RaycastQ15Simd)->ArgName("object")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(0.5);
 BENCHMARK(BM_RaycastQ15Hinted)->ArgName("object")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(0.5);
+BENCHMARK(BM_RaycastQ15HintedUnbounded)->ArgName("object")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(0.5);
 BENCHMARK(BM_ExtractMeshFloatRef)->ArgName("object")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(0.5);
 BENCHMARK(BM_ExtractMeshQ15)->ArgName("object")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(0.5);
 

@@ -175,9 +175,11 @@ TEST(FixedRaycast, AHintWindowWithoutSurfaceFallsBackToTheWholeRayExactly) {
     if (mm.data()[i] != 0) near_mm.data()[i] = static_cast<std::uint16_t>(std::max(1000.0f * kMinDepthM, 0.4f * mm.data()[i]));
   const Pose T = model.T_volume_from_cam(2);
   const RayDepthHint hint{near_mm.view(), 0.001f};
-  raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, plain, SimdPath::scalar);
-  const RaycastQ15Stats stats =
-      raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, hinted, SimdPath::scalar, &hint);
+  // Without the tile depth bound, which would clip these windows away before any march.
+  raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, plain, SimdPath::scalar, nullptr,
+              false);
+  const RaycastQ15Stats stats = raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{},
+                                            hinted, SimdPath::scalar, &hint, false);
   EXPECT_GT(stats.hinted, 1000);
   EXPECT_EQ(stats.fallbacks, stats.hinted);
   int hits = 0;
@@ -191,6 +193,39 @@ TEST(FixedRaycast, AHintWindowWithoutSurfaceFallsBackToTheWholeRayExactly) {
     }
   }
   EXPECT_GT(hits, 1000);
+}
+
+TEST(FixedRaycast, TheTileDepthBoundMovesHitsOnlyWithinTheMarchsStep) {
+  // Rays start at their tile's depth bound instead of the near limit, so their samples sit
+  // elsewhere: the same pixels hit, within a fraction of a voxel. Turned away from the walls,
+  // every tile is empty and no ray is marched at all.
+  const FloatFused fused;
+  const CornerModel& model = fused.model;
+  SurfaceMaps bounded, unbounded;
+  bounded.init(model.K.width, model.K.height);
+  unbounded.init(model.K.width, model.K.height);
+  Agreement a;
+  for (int view : {1, 3, 5}) {
+    const Pose T = model.T_volume_from_cam(view);
+    raycast_q15(fused.volume, fused.bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, unbounded,
+                SimdPath::scalar, nullptr, false);
+    const RaycastQ15Stats stats = raycast_q15(fused.volume, fused.bricks, model.K, T, kMinDepthM, kMaxDepthM,
+                                              RaycastConfig{}, bounded, SimdPath::scalar);
+    EXPECT_LT(stats.bounded_out, static_cast<int>(bounded.vertices.size()));
+    compare(unbounded, bounded, a);
+  }
+  const double voxel_mm = 1000.0 * fused.volume.voxel_size().x();
+  EXPECT_GT(a.both, 10000u);
+  EXPECT_LE(a.only_reference + a.only_fixed, a.both / 1000) << "only unbounded " << a.only_reference
+                                                             << ", only bounded " << a.only_fixed;
+  EXPECT_LT(testing::percentile(a.distance_mm, 0.99), 0.25 * voxel_mm);
+
+  Pose away = model.T_volume_from_cam(0);
+  away.linear() = away.linear() * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const RaycastQ15Stats stats = raycast_q15(fused.volume, fused.bricks, model.K, away, kMinDepthM, kMaxDepthM,
+                                            RaycastConfig{}, bounded, SimdPath::scalar);
+  EXPECT_EQ(stats.bounded_out, static_cast<int>(bounded.vertices.size()));
+  for (std::size_t i = 0; i < bounded.vertices.size(); ++i) ASSERT_FALSE(is_valid(bounded.vertices.data()[i])) << i;
 }
 
 TEST(FixedRaycast, EmptyVolumeHitsNothing) {

@@ -5,12 +5,14 @@
 #include <cstdint>
 
 #include "pipeline/kernels/maps_shared.hpp"
+#include "raycast_q15_ranges.hpp"
 #include "raycast_q15_volume.hpp"
 
 namespace sf::pipe {
 namespace {
 
 using raycast_q15_detail::Cell;
+using raycast_q15_detail::TileDepthRanges;
 using raycast_q15_detail::Volume;
 
 // Clips [t_min, t_max] of origin + t * dir to the box; false if the ray misses it (raycast()'s).
@@ -150,7 +152,7 @@ inline void advance(const Volume& vol, const MarchParams& mp, March& m) {
 
 RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, const Intrinsics& K,
                             const Pose& T_volume_from_cam, float near_m, float far_m, const RaycastConfig& config,
-                            SurfaceMaps& out, SimdPath path, const RayDepthHint* hint) {
+                            SurfaceMaps& out, SimdPath path, const RayDepthHint* hint, bool bound_by_bricks) {
   (void)path;  // one body for every path: see the header
   const Volume vol(volume, bricks);
   const Eigen::Matrix3f R = T_volume_from_cam.linear().cast<float>();
@@ -166,6 +168,9 @@ RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, c
   const Eigen::Vector3f g0 = origin.cwiseProduct(inv_h) - Eigen::Vector3f::Constant(0.5f);
   const bool use_hint = hint != nullptr && hint->depth.width == out.width() && hint->depth.height == out.height();
   RaycastQ15Stats stats;
+  TileDepthRanges ranges;
+  if (bound_by_bricks) ranges.build(volume, bricks, K, R, origin, near_m, far_m);
+  const float range_margin = h.maxCoeff();  // float rounding of box corners and ray positions
 
   // Sets up pixel (u, v)'s ray; kMiss when it misses the box or the depth range.
   const auto start = [&](int u, int v, March& m) {
@@ -177,6 +182,15 @@ RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, c
     m.dir = R * (ray_cam / ray_length_per_depth);
     float t_min = near_m * ray_length_per_depth;
     float t_max = far_m * ray_length_per_depth;
+    if (bound_by_bricks) {
+      float lo = 0.0f, hi = 0.0f;
+      if (!ranges.range(u, v, lo, hi)) {
+        ++stats.bounded_out;
+        return;
+      }
+      t_min = std::max(t_min, (lo - range_margin) * ray_length_per_depth);
+      t_max = std::min(t_max, (hi + range_margin) * ray_length_per_depth);
+    }
     if (!clip_to_box(origin, m.dir, box, t_min, t_max)) return;
     m.ray.g0 = g0;
     m.ray.dg = m.dir.cwiseProduct(inv_h);

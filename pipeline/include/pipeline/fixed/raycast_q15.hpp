@@ -24,6 +24,14 @@
 // in the room 13% of the rays fall back, nearly all of them finding no surface at all. A window
 // twice the truncation in front took 14% more samples for the same fallbacks; skip flags per
 // 4^3 octant of a brick (tried) gave nothing measurable once rays start near the surface.
+// Tile depth bound: before marching, every brick that can hold a hit (not skippable) is
+// projected into the image, and each 8x8-pixel tile keeps the camera-depth range of the bricks
+// over it (raycast_q15_ranges.hpp). A ray marches only its tile's range, plus a voxel, and a ray
+// whose tile has none is a miss at once (RaycastQ15Stats::bounded_out). Exact but for sample
+// placement: a hit and its positive partner sample always lie in such a brick. It shortens the
+// rays that find no surface most (pixels without depth, hint fallbacks). Counted exactly
+// (x86-64 build under qemu-x86_64 with ../shared/tools/qemu-insn), the fr1/rpy clip's raycast
+// went from 214-228 to 187-207 M instructions a frame; BM_RaycastQ15Hinted is 5-20% faster.
 // Normals: central differences of the interpolated field one voxel either side, falling back
 // to the gradient inside the hit's cell, as tsdf_gradient does.
 //
@@ -70,14 +78,17 @@ struct RayDepthHint {
 };
 
 struct RaycastQ15Stats {
-  int hinted = 0;     // rays that marched a hinted window first
-  int fallbacks = 0;  // of those, rays marched again over their whole interval
+  int hinted = 0;       // rays that marched a hinted window first
+  int fallbacks = 0;    // of those, rays marched again over their whole interval
+  int bounded_out = 0;  // rays not marched: no brick that can hold a hit lies in their tile
 };
 
 // out: init()ed at the resolution of K. hint: optional (nullptr, or one of another size, is
-// ignored). Never allocates.
+// ignored). bound_by_bricks false: without the tile depth bound (for tests and benchmarks).
+// Never allocates.
 RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, const Intrinsics& K,
                             const Pose& T_volume_from_cam, float near_m, float far_m, const RaycastConfig& config,
-                            SurfaceMaps& out, SimdPath path, const RayDepthHint* hint = nullptr);
+                            SurfaceMaps& out, SimdPath path, const RayDepthHint* hint = nullptr,
+                            bool bound_by_bricks = true);
 
 }  // namespace sf::pipe
