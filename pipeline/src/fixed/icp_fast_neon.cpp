@@ -201,7 +201,6 @@ IcpSums reduce_neon_impl(const IcpPoints& pts, const IcpModelView& model, const 
       uint32x4_t mask = vcgtzq_f32(qz);
       mask = vandq_u32(mask, vandq_u32(vcgtq_f32(u, minus_half), vcgtq_f32(v, minus_half)));
       mask = vandq_u32(mask, vandq_u32(vcltq_f32(u, u_limit), vcltq_f32(v, v_limit)));
-      if (vmaxvq_u32(mask) == 0) continue;
       // Round to nearest, ties away from zero: lround() itself, in one instruction. Lanes off
       // the map read pixel 0 (always there) and are masked out anyway.
       const uint32x4_t ui = vreinterpretq_u32_s32(vcvtaq_s32_f32(u));
@@ -229,7 +228,9 @@ IcpSums reduce_neon_impl(const IcpPoints& pts, const IcpModelView& model, const 
       const float32x4_t rz = row_dot<2, 0>(rv, k, lnx, lny, lnz);
       const float32x4_t cos = sum3(vmulq_f32(rx, nmx), vmulq_f32(ry, nmy), vmulq_f32(rz, nmz));
       mask = vbicq_u32(mask, vcltq_f32(cos, min_normal_cos));
-      if (vmaxvq_u32(mask) == 0) continue;
+      // No early exits before (a group with no inlier is rare: testing costs more than it saves),
+      // but a group of rows for the reduction is worth skipping.
+      if (kNormalEquations && vmaxvq_u32(mask) == 0) continue;
       // An accepted lane is all ones, -1 as an integer.
       inliers = vsubq_u32(inliers, mask);
       const float32x4_t res = and_mask(mask, sum3(vmulq_f32(nmx, dx), vmulq_f32(nmy, dy), vmulq_f32(nmz, dz)));
@@ -255,6 +256,30 @@ IcpSums reduce_neon_impl(const IcpPoints& pts, const IcpModelView& model, const 
   return total;
 }
 
+// Byte shuffles that move the lanes set in a 4-bit mask to the front, in order (TBL reads 0 for
+// the 0xFF indices behind them; they are overwritten by the next group anyway).
+struct CompactTable {
+  std::uint8_t index[16][16];
+  std::uint8_t count[16];
+  constexpr CompactTable() : index(), count() {
+    for (int mask = 0; mask < 16; ++mask) {
+      int n = 0;
+      for (int lane = 0; lane < 4; ++lane)
+        if (mask & (1 << lane)) {
+          for (int b = 0; b < 4; ++b) index[mask][4 * n + b] = static_cast<std::uint8_t>(4 * lane + b);
+          ++n;
+        }
+      for (int b = 4 * n; b < 16; ++b) index[mask][b] = 0xFF;
+      count[mask] = static_cast<std::uint8_t>(n);
+    }
+  }
+};
+constexpr CompactTable kCompact;
+
+inline float32x4_t compact(float32x4_t x, uint8x16_t shuffle) {
+  return vreinterpretq_f32_u8(vqtbl1q_u8(vreinterpretq_u8_f32(x), shuffle));
+}
+
 }  // namespace
 
 int pack_neon(const SurfaceMaps& live, bool weight_by_depth, float* const out[7], std::size_t& n) {
@@ -268,36 +293,40 @@ int pack_neon(const SurfaceMaps& live, bool weight_by_depth, float* const out[7]
   const float32x4_t k_sq = vdupq_n_f32(kSigmaAt1m * kSigmaAt1m);
   const float32x4_t sigma0 = vdupq_n_f32(0.0012f), slope = vdupq_n_f32(0.0019f), z0 = vdupq_n_f32(0.4f);
   const float32x4_t one = vdupq_n_f32(1.0f);
-  uint32x4_t valid = vdupq_n_u32(0);  // minus the valid vertices of the full groups
-  int valid_scalar = 0;
+  const uint32x4_t lane_bits = {1, 2, 4, 8};
+  uint32x4_t valid = vdupq_n_u32(0);  // minus the valid vertices
+  // Locals, so that the stores do not reload them.
+  float* const column[7] = {out[0], out[1], out[2], out[3], out[4], out[5], out[6]};
+  std::size_t m = n;
   std::size_t p = 0;
   for (; p + 4 <= size; p += 4) {
     const float32x4x3_t v = vld3q_f32(vertices + 3 * p);
     const float32x4x3_t nrm = vld3q_f32(normals + 3 * p);
     const uint32x4_t has_vertex = vceqq_f32(v.val[0], v.val[0]);
     const uint32x4_t both = vandq_u32(has_vertex, vceqq_f32(nrm.val[0], nrm.val[0]));
-    if (vminvq_u32(both) == 0) {  // a hole among the 4: the scalar body, pixel by pixel
-      valid_scalar += pack_scalar(live, p, p + 4, weight_by_depth, out, n);
-      continue;
-    }
     valid = vsubq_u32(valid, has_vertex);
+    // Weights of every lane (holes give NaN, left behind by the compaction).
     float32x4_t w = one;
     if (weight_by_depth) {
       const float32x4_t dz = vsubq_f32(v.val[2], z0);
       const float32x4_t sigma = vaddq_f32(sigma0, vmulq_f32(vmulq_f32(slope, dz), dz));
       w = vdivq_f32(k_sq, vmulq_f32(sigma, sigma));
     }
-    vst1q_f32(out[0] + n, v.val[0]);
-    vst1q_f32(out[1] + n, v.val[1]);
-    vst1q_f32(out[2] + n, v.val[2]);
-    vst1q_f32(out[3] + n, nrm.val[0]);
-    vst1q_f32(out[4] + n, nrm.val[1]);
-    vst1q_f32(out[5] + n, nrm.val[2]);
-    vst1q_f32(out[6] + n, w);
-    n += 4;
+    const float32x4_t columns[7] = {v.val[0], v.val[1], v.val[2], nrm.val[0], nrm.val[1], nrm.val[2], w};
+    const unsigned mask = vaddvq_u32(vandq_u32(both, lane_bits));
+    if (mask == 15) {
+      for (int c = 0; c < 7; ++c) vst1q_f32(column[c] + m, columns[c]);
+      m += 4;
+    } else if (mask != 0) {
+      // The kept lanes to the front; the 4 floats written at m stay below m + 4 <= p + 4 <= size.
+      const uint8x16_t shuffle = vld1q_u8(kCompact.index[mask]);
+      for (int c = 0; c < 7; ++c) vst1q_f32(column[c] + m, compact(columns[c], shuffle));
+      m += kCompact.count[mask];
+    }
   }
-  valid_scalar += pack_scalar(live, p, size, weight_by_depth, out, n);
-  return valid_scalar + static_cast<int>(vaddvq_u32(valid));
+  n = m;
+  const int valid_tail = pack_scalar(live, p, size, weight_by_depth, out, n);
+  return valid_tail + static_cast<int>(vaddvq_u32(valid));
 }
 
 IcpSums reduce_neon(const IcpPoints& points, const IcpModelView& model, const IcpStep& step, bool normal_equations) {
