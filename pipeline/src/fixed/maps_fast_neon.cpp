@@ -25,11 +25,13 @@ int vertex_row_neon(const std::uint16_t* depth, int width, float metres_per_unit
   for (; x + 4 <= width; x += 4) {
     const uint32x4_t d = vmovl_u16(vld1_u16(depth + x));
     const uint32x4_t invalid = vceqq_u32(d, vdupq_n_u32(0));
-    const float32x4_t z = vmulq_n_f32(vcvtq_f32_u32(d), metres_per_unit);
+    // A hole's z is the NaN itself: x and y, its products, are that NaN too (its bits: a quiet
+    // NaN operand comes through a multiply unchanged, FPCR.DN being off).
+    const float32x4_t z = vbslq_f32(invalid, nan, vmulq_n_f32(vcvtq_f32_u32(d), metres_per_unit));
     float32x4x3_t p;
-    p.val[0] = vbslq_f32(invalid, nan, vmulq_f32(vld1q_f32(x_factors + x), z));
-    p.val[1] = vbslq_f32(invalid, nan, vmulq_n_f32(z, y_factor));
-    p.val[2] = vbslq_f32(invalid, nan, z);
+    p.val[0] = vmulq_f32(vld1q_f32(x_factors + x), z);
+    p.val[1] = vmulq_n_f32(z, y_factor);
+    p.val[2] = z;
     vst3q_f32(out[x].data(), p);
   }
   return x;
@@ -45,10 +47,10 @@ int normal_row_neon(ImageView<const Eigen::Vector3f> v, int y, Eigen::Vector3f* 
     const float32x4x3_t left = vld3q_f32(row[x - 1].data()), right = vld3q_f32(row[x + 1].data());
     const float32x4x3_t up = vld3q_f32(row_up[x].data()), down = vld3q_f32(row_down[x].data());
     const float32x4_t centre_x = vld3q_f32(row[x].data()).val[0];
-    // Valid: no NaN among the five x components (x == x is false for NaN).
-    uint32x4_t valid = vandq_u32(vceqq_f32(left.val[0], left.val[0]), vceqq_f32(right.val[0], right.val[0]));
-    valid = vandq_u32(valid, vandq_u32(vceqq_f32(up.val[0], up.val[0]), vceqq_f32(down.val[0], down.val[0])));
-    valid = vandq_u32(valid, vceqq_f32(centre_x, centre_x));
+    // Valid: no NaN among the five x components (x == x is false for NaN). A NaN x of a
+    // neighbour makes ny and length2 NaN, which the length2 > 0 test below rejects: only the
+    // centre, which the product does not see, is tested here.
+    uint32x4_t valid = vceqq_f32(centre_x, centre_x);
     const float32x4_t ax = vsubq_f32(down.val[0], up.val[0]), ay = vsubq_f32(down.val[1], up.val[1]),
                       az = vsubq_f32(down.val[2], up.val[2]);
     const float32x4_t bx = vsubq_f32(right.val[0], left.val[0]), by = vsubq_f32(right.val[1], left.val[1]),
