@@ -62,6 +62,20 @@ inline void take(const Tap& t, Block& b) {
   b.count = vsubq_u32(b.count, taken);
 }
 
+// The block's first tap: nothing before it, so a valid one is the first and is taken (its
+// distance to itself is 0); the sums start at +0, as the scalar body's do.
+inline void take_first(const Tap& t, Block& b) {
+  const uint32x4_t valid = vandq_u32(vceqq_f32(t.v[0], t.v[0]), vceqq_f32(t.n[0], t.n[0]));
+  const float32x4_t zero = vdupq_n_f32(0.0f);
+  for (int k = 0; k < 3; ++k) {
+    b.first[k] = t.v[k];  // used only where have_first is set
+    b.vs[k] = vaddq_f32(zero, and_mask(valid, t.v[k]));
+    b.ns[k] = vaddq_f32(zero, and_mask(valid, t.n[k]));
+  }
+  b.have_first = valid;
+  b.count = vsubq_u32(vdupq_n_u32(0), valid);
+}
+
 }  // namespace
 
 void downsample_neon(const SurfaceMaps& fine, SurfaceMaps& coarse) {
@@ -77,16 +91,9 @@ void downsample_neon(const SurfaceMaps& fine, SurfaceMaps& coarse) {
     Eigen::Vector3f* n_out = &coarse.normals.at(0, y);
     for (int x = 0; x < full; x += 4) {
       Block b;
-      b.have_first = vdupq_n_u32(0);
-      b.count = vdupq_n_u32(0);
-      for (int k = 0; k < 3; ++k) {
-        b.first[k] = vdupq_n_f32(0.0f);
-        b.vs[k] = vdupq_n_f32(0.0f);
-        b.ns[k] = vdupq_n_f32(0.0f);
-      }
       Tap left, right;
       load_taps(v_row0 + 2 * x, n_row0 + 2 * x, left, right);
-      take(left, b);
+      take_first(left, b);
       take(right, b);
       load_taps(v_row1 + 2 * x, n_row1 + 2 * x, left, right);
       take(left, b);
