@@ -307,6 +307,43 @@ TEST_P(FixedRaycastPath, MatchesScalarAtImageWidthsAroundTheVectorWidth) {
   }
 }
 
+TEST_P(FixedRaycastPath, MatchesScalarOnSaturationValues) {
+  // Every voxel observed, its SDF drawn from the extremes (+-32767, 32766, +-16384, +-1, 0): sign
+  // changes everywhere, and interpolation between the largest differences the int16 holds.
+  const SimdPath path = GetParam();
+  if (!simd_path_available(path)) GTEST_SKIP() << to_string(path) << " is not available on this CPU or build";
+  const CornerModel model(48);
+  TsdfVolume volume;
+  volume.init(model.config);
+  testing::Lcg rng(4242);
+  const std::int16_t values[] = {32767, -32767, 32766, 16384, -16384, 1, -1, 0};
+  for (std::size_t i = 0; i < volume.voxel_count(); ++i) {
+    // Runs of one value along x, so that rays also march through smooth stretches.
+    volume.sdf_data()[i] = (i % 4 == 0 || rng.below(3) == 0) ? values[rng.below(8)] : volume.sdf_data()[i - 1];
+    volume.weight_data()[i] = 1;
+  }
+  BrickGrid bricks;
+  bricks.init(volume);
+  bricks.rebuild(volume);
+  SurfaceMaps scalar, simd;
+  scalar.init(model.K.width, model.K.height);
+  simd.init(model.K.width, model.K.height);
+  const Pose T = model.T_volume_from_cam(2);
+  raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, scalar, SimdPath::scalar);
+  raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, simd, path);
+  int hits = 0;
+  for (std::size_t i = 0; i < scalar.vertices.size(); ++i) {
+    const bool valid = is_valid(scalar.vertices.data()[i]);
+    hits += valid ? 1 : 0;
+    ASSERT_EQ(valid, is_valid(simd.vertices.data()[i])) << i;
+    if (valid) {
+      ASSERT_EQ(scalar.vertices.data()[i], simd.vertices.data()[i]) << i;
+      ASSERT_EQ(scalar.normals.data()[i], simd.normals.data()[i]) << i;
+    }
+  }
+  EXPECT_GT(hits, static_cast<int>(scalar.vertices.size()) / 2);
+}
+
 INSTANTIATE_TEST_SUITE_P(Paths, FixedRaycastPath,
                          ::testing::Values(SimdPath::sse41, SimdPath::avx2, SimdPath::neon),
                          [](const ::testing::TestParamInfo<SimdPath>& p) { return std::string(to_string(p.param)); });

@@ -91,6 +91,8 @@ inline float window_margin(float d, float truncation, float voxel) {
   return truncation + 2.0f * voxel + 0.006f * d * d;
 }
 
+// kVector: samples through Volume::sample_vector (the SIMD paths), else Volume::sample.
+template <bool kVector>
 inline void advance(const Volume& vol, const MarchParams& mp, March& m) {
   constexpr float kInvRaw = 1.0f / static_cast<float>(Voxel::kMaxRaw);
   if (!(m.t < m.t_max)) {
@@ -116,7 +118,7 @@ inline void advance(const Volume& vol, const MarchParams& mp, March& m) {
     m.t = std::max(exit, m.t + mp.nudge);
     return;
   }
-  const int f = vol.sample(c);
+  const int f = kVector ? vol.sample_vector(c) : vol.sample(c);
   if (f <= 0) {
     if (!vol.observed(c)) {
       m.have_previous = false;
@@ -153,7 +155,8 @@ inline void advance(const Volume& vol, const MarchParams& mp, March& m) {
 RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, const Intrinsics& K,
                             const Pose& T_volume_from_cam, float near_m, float far_m, const RaycastConfig& config,
                             SurfaceMaps& out, SimdPath path, const RayDepthHint* hint, bool bound_by_bricks) {
-  (void)path;  // one body for every path: see the header
+  // Every SIMD path samples with the baseline vector unit; the scalar path without it.
+  const bool vector = path != SimdPath::scalar && Volume::has_vector_sample();
   const Volume vol(volume, bricks);
   const Eigen::Matrix3f R = T_volume_from_cam.linear().cast<float>();
   const Eigen::Vector3f origin = T_volume_from_cam.translation().cast<float>();
@@ -253,7 +256,10 @@ RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, c
             running = false;
             for (int i = 0; i < count; ++i) {
               if (lanes[i].state != March::kRunning) continue;
-              advance(vol, mp, lanes[i]);
+              if (vector)
+                advance<true>(vol, mp, lanes[i]);
+              else
+                advance<false>(vol, mp, lanes[i]);
               if (lanes[i].state == March::kMiss && lanes[i].hinted) {  // no surface in the window
                 lanes[i].hinted = false;
                 ++stats.fallbacks;

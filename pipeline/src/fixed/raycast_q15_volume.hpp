@@ -3,6 +3,13 @@
 // flags and gradients (see raycast_q15.hpp for the numeric contract). Private to the kernel.
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#elif defined(__ARM_NEON)
+#include <arm_neon.h>
+#endif
 
 #include <Eigen/Core>
 
@@ -80,6 +87,56 @@ class Volume {
     const int c10 = lerp_q12(s[sz_], s[sz_ + 1], c.fx);
     const int c11 = lerp_q12(s[sz_ + sy_], s[sz_ + sy_ + 1], c.fx);
     return lerp_q12(lerp_q12(c00, c01, c.fy), lerp_q12(c10, c11, c.fy), c.fz);
+  }
+
+  // sample(c) with the baseline vector unit (SSE2 on x86-64, NEON on aarch64): the four x-lerps
+  // of the cell's rows in one step, then the two y-lerps, then the z-lerp; the same bits as
+  // sample(), since a + ((b - a) * f + 2^11) >> 12 = (a * (2^12 - f) + b * f + 2^11) >> 12 (the
+  // a * 2^12 term shifts out exactly). False from has_vector_sample where there is no such unit.
+  static constexpr bool has_vector_sample() {
+#if defined(__SSE2__) || defined(__ARM_NEON)
+    return true;
+#else
+    return false;
+#endif
+  }
+  int sample_vector(const Cell& c) const {
+    const std::int16_t* s = sdf_ + c.base;
+    std::int32_t pairs[4];  // each row's two voxels (x, x + 1), as one 32-bit word
+    std::memcpy(&pairs[0], s, 4);
+    std::memcpy(&pairs[1], s + sy_, 4);
+    std::memcpy(&pairs[2], s + sz_, 4);
+    std::memcpy(&pairs[3], s + sz_ + sy_, 4);
+#if defined(__SSE2__)
+    // pmaddwd of (x0, x1) pairs with (2^12 - f, f): Overflow behaviour: |x| <= 32767 times
+    // weights summing to 2^12 stays below 2^28; lerps stay between their ends, so packing the
+    // x-lerps back to int16 does not saturate.
+    const __m128i rows = _mm_setr_epi32(pairs[0], pairs[1], pairs[2], pairs[3]);
+    const __m128i round = _mm_set1_epi32(1 << (kFracBits - 1));
+    const __m128i wx = _mm_set1_epi32(static_cast<std::int32_t>((static_cast<std::uint32_t>(c.fx) << 16) |
+                                                                static_cast<std::uint32_t>((1 << kFracBits) - c.fx)));
+    const __m128i x = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(rows, wx), round), kFracBits);  // c00 c01 c10 c11
+    const __m128i wy = _mm_set1_epi32(static_cast<std::int32_t>((static_cast<std::uint32_t>(c.fy) << 16) |
+                                                                static_cast<std::uint32_t>((1 << kFracBits) - c.fy)));
+    const __m128i y = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(_mm_packs_epi32(x, x), wy), round), kFracBits);
+    const int y0 = _mm_cvtsi128_si32(y), y1 = _mm_cvtsi128_si32(_mm_shuffle_epi32(y, 0x55));
+    return lerp_q12(y0, y1, c.fz);
+#elif defined(__ARM_NEON)
+    // Overflow behaviour: differences of int16 are formed in int32 (|b - a| <= 65534, times
+    // f < 2^12), and vrshrq adds 2^11 before the arithmetic shift, as lerp_q12 does.
+    int32x4_t words = vdupq_n_s32(pairs[0]);  // lane by lane from registers (not via memory)
+    words = vsetq_lane_s32(pairs[1], words, 1);
+    words = vsetq_lane_s32(pairs[2], words, 2);
+    words = vsetq_lane_s32(pairs[3], words, 3);
+    const int16x8_t rows = vreinterpretq_s16_s32(words);  // x0 x1 of rows 0..3
+    const int16x4_t x0 = vget_low_s16(vuzp1q_s16(rows, rows)), x1 = vget_low_s16(vuzp2q_s16(rows, rows));
+    const int32x4_t x = vaddw_s16(vrshrq_n_s32(vmulq_n_s32(vsubl_s16(x1, x0), c.fx), kFracBits), x0);
+    const int32x4_t lo = vuzp1q_s32(x, x), hi = vuzp2q_s32(x, x);  // c00 c10 | c01 c11
+    const int32x4_t y = vaddq_s32(vrshrq_n_s32(vmulq_n_s32(vsubq_s32(hi, lo), c.fy), kFracBits), lo);
+    return lerp_q12(vgetq_lane_s32(y, 0), vgetq_lane_s32(y, 1), c.fz);
+#else
+    return sample(c);
+#endif
   }
 
   bool observed(const Cell& c, std::ptrdiff_t offset = 0) const {

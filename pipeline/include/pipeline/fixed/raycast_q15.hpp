@@ -53,10 +53,12 @@
 // on the 2-core dev VM: tiles took the 8 m room model from 44 to 29 ms, interleaving to 23 ms;
 // eight rays were no faster than four.
 //
-// SIMD: none. The march is a data-dependent loop per ray (skips, band steps, early exits); every
-// path runs the same scalar body, and the path argument is accepted so that the engine selects
-// all kernels alike. (A SIMD ray packet would gather 8 corners per lane and march in lock step
-// to its slowest ray; not tried.)
+// SIMD: the march is a data-dependent loop per ray (skips, band steps, early exits), so it
+// stays scalar; what the SIMD paths change is the trilinear sample: the four x-lerps of a cell
+// in one vector step (pmaddwd on SSE2, widening multiplies on NEON: the baseline vector unit of
+// each target), bit for bit what the scalar lerps give. The scalar path samples without it.
+// (A SIMD ray packet would gather 8 corners per lane and march in lock step to its slowest
+// ray; not tried.)
 #include <cstdint>
 
 #include "pipeline/config.hpp"
