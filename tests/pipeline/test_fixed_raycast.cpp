@@ -71,6 +71,23 @@ void expect_close(const Agreement& a, double voxel_mm, const std::string& what) 
   EXPECT_LT(angle_p99, 10.0) << what;
 }
 
+// The same pixels hit, at the same vertices and normals, bit for bit; how many hit (-1 and a
+// test failure where they differ).
+int identical_hits(const SurfaceMaps& a, const SurfaceMaps& b, const std::string& what) {
+  int hits = 0;
+  for (std::size_t i = 0; i < a.vertices.size(); ++i) {
+    const bool valid = is_valid(a.vertices.data()[i]);
+    hits += valid ? 1 : 0;
+    const bool same = valid == is_valid(b.vertices.data()[i]) &&
+                      (!valid || (a.vertices.data()[i] == b.vertices.data()[i] && a.normals.data()[i] == b.normals.data()[i]));
+    if (!same) {
+      ADD_FAILURE() << what << ": pixel " << i << " differs";
+      return -1;
+    }
+  }
+  return hits;
+}
+
 // The corner scene at 128^3, five views fused by the float integrate, bricks rebuilt from it.
 struct FloatFused {
   CornerModel model{128};
@@ -182,17 +199,7 @@ TEST(FixedRaycast, AHintWindowWithoutSurfaceFallsBackToTheWholeRayExactly) {
                                             hinted, SimdPath::scalar, &hint, false);
   EXPECT_GT(stats.hinted, 1000);
   EXPECT_EQ(stats.fallbacks, stats.hinted);
-  int hits = 0;
-  for (std::size_t i = 0; i < plain.vertices.size(); ++i) {
-    const bool valid = is_valid(plain.vertices.data()[i]);
-    hits += valid ? 1 : 0;
-    ASSERT_EQ(valid, is_valid(hinted.vertices.data()[i])) << i;
-    if (valid) {
-      ASSERT_EQ(plain.vertices.data()[i], hinted.vertices.data()[i]) << i;
-      ASSERT_EQ(plain.normals.data()[i], hinted.normals.data()[i]) << i;
-    }
-  }
-  EXPECT_GT(hits, 1000);
+  EXPECT_GT(identical_hits(plain, hinted, "hinted"), 1000);
 }
 
 TEST(FixedRaycast, TheTileDepthBoundMovesHitsOnlyWithinTheMarchsStep) {
@@ -293,17 +300,7 @@ TEST_P(FixedRaycastPath, MatchesScalarAtImageWidthsAroundTheVectorWidth) {
     raycast_q15(volume, bricks, K, model.T_volume_from_cam(1), kMinDepthM, kMaxDepthM, RaycastConfig{}, scalar,
                 SimdPath::scalar);
     raycast_q15(volume, bricks, K, model.T_volume_from_cam(1), kMinDepthM, kMaxDepthM, RaycastConfig{}, simd, path);
-    int hits = 0;
-    for (std::size_t i = 0; i < scalar.vertices.size(); ++i) {
-      const bool valid = is_valid(scalar.vertices.data()[i]);
-      hits += valid ? 1 : 0;
-      ASSERT_EQ(valid, is_valid(simd.vertices.data()[i])) << width;
-      if (valid) {
-        ASSERT_EQ(scalar.vertices.data()[i], simd.vertices.data()[i]) << width;
-        ASSERT_EQ(scalar.normals.data()[i], simd.normals.data()[i]) << width;
-      }
-    }
-    EXPECT_GT(hits, 0) << width;
+    EXPECT_GT(identical_hits(scalar, simd, "width " + std::to_string(width)), 0);
   }
 }
 
@@ -331,17 +328,7 @@ TEST_P(FixedRaycastPath, MatchesScalarOnSaturationValues) {
   const Pose T = model.T_volume_from_cam(2);
   raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, scalar, SimdPath::scalar);
   raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, simd, path);
-  int hits = 0;
-  for (std::size_t i = 0; i < scalar.vertices.size(); ++i) {
-    const bool valid = is_valid(scalar.vertices.data()[i]);
-    hits += valid ? 1 : 0;
-    ASSERT_EQ(valid, is_valid(simd.vertices.data()[i])) << i;
-    if (valid) {
-      ASSERT_EQ(scalar.vertices.data()[i], simd.vertices.data()[i]) << i;
-      ASSERT_EQ(scalar.normals.data()[i], simd.normals.data()[i]) << i;
-    }
-  }
-  EXPECT_GT(hits, static_cast<int>(scalar.vertices.size()) / 2);
+  EXPECT_GT(identical_hits(scalar, simd, "saturation values"), static_cast<int>(scalar.vertices.size()) / 2);
 }
 
 INSTANTIATE_TEST_SUITE_P(Paths, FixedRaycastPath,
