@@ -71,7 +71,7 @@ struct March {
   int previous = 0;
   bool have_previous = false;
   bool previous_checked = false;  // negative samples are checked when taken, positive ones when needed
-  Cell previous_cell{};
+  std::size_t previous_base = 0;  // the previous sample's cell (Cell::base), for its weight check
   State state = kMiss;
 };
 
@@ -125,7 +125,7 @@ inline void advance(const Volume& vol, const MarchParams& mp, March& m) {
       m.t += mp.far_step;
       return;
     }
-    if (m.have_previous && m.previous > 0 && (m.previous_checked || vol.observed(m.previous_cell))) {
+    if (m.have_previous && m.previous > 0 && (m.previous_checked || vol.observed_at(m.previous_base))) {
       m.t_hit = m.t - (m.t - m.t_previous) * static_cast<float>(f) / static_cast<float>(f - m.previous);
       m.state = March::kHit;
       return;
@@ -144,7 +144,7 @@ inline void advance(const Volume& vol, const MarchParams& mp, March& m) {
     m.previous_checked = false;
   }
   m.previous = f;
-  m.previous_cell = c;
+  m.previous_base = c.base;
   m.have_previous = true;
   m.t_previous = m.t;
   m.t += std::max(mp.near_step, static_cast<float>(std::abs(f)) * kInvRaw * mp.far_step);

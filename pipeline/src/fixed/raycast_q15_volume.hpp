@@ -139,8 +139,10 @@ class Volume {
 #endif
   }
 
-  bool observed(const Cell& c, std::ptrdiff_t offset = 0) const {
-    const std::uint8_t* w = weight_ + c.base + offset;
+  bool observed(const Cell& c, std::ptrdiff_t offset = 0) const { return observed_at(c.base + offset); }
+  // observed() of the cell whose lowest corner is voxel `base`.
+  bool observed_at(std::size_t base) const {
+    const std::uint8_t* w = weight_ + base;
     return (w[0] != 0) & (w[1] != 0) & (w[sy_] != 0) & (w[sy_ + 1] != 0) & (w[sz_] != 0) & (w[sz_ + 1] != 0) &
            (w[sz_ + sy_] != 0) & (w[sz_ + sy_ + 1] != 0);
   }
