@@ -1,3 +1,5 @@
+#include <vector>
+
 #include <gtest/gtest.h>
 
 #include "analytic_scene.hpp"
@@ -50,6 +52,31 @@ TEST(Pipeline, BlankFirstFramesDoNotStartTheModel) {
   const FrameResult second = f.pipeline.process(f.depth_mm.view());
   EXPECT_EQ(second.track.state, TrackingState::ok) << second.track.reason;
   EXPECT_EQ(f.pipeline.frames_integrated(), 2u);
+}
+
+std::vector<Stage> g_stages_seen;  // a StageProbe is a plain function pointer
+void record_stage(Stage ended) { g_stages_seen.push_back(ended); }
+
+TEST(Pipeline, TheStageProbeSeesEachStageThatRunsInOrder) {
+  PipelineFixture f;
+  g_stages_seen.clear();
+  f.pipeline.set_stage_probe(&record_stage);
+  f.depth_mm.fill(0);
+  (void)f.pipeline.process(f.depth_mm.view());  // blank: nothing to track or integrate
+  EXPECT_EQ(g_stages_seen, std::vector<Stage>({Stage::preprocess}));
+  g_stages_seen.clear();
+  f.render(Pose::Identity());
+  (void)f.pipeline.process(f.depth_mm.view());  // the first frame starts the model: no tracking
+  EXPECT_EQ(g_stages_seen, std::vector<Stage>({Stage::preprocess, Stage::integrate, Stage::raycast}));
+  g_stages_seen.clear();
+  f.render(testing::small_motion(1.0, {0, 1, 0}, {0.01, 0, 0}));
+  (void)f.pipeline.process(f.depth_mm.view());
+  EXPECT_EQ(g_stages_seen,
+            std::vector<Stage>({Stage::preprocess, Stage::track, Stage::integrate, Stage::raycast}));
+  f.pipeline.set_stage_probe(nullptr);
+  g_stages_seen.clear();
+  (void)f.pipeline.process(f.depth_mm.view());
+  EXPECT_TRUE(g_stages_seen.empty());
 }
 
 TEST(Pipeline, BlankFirstFrameDoesNotStartTheModelEvenWithNoInlierMinimum) {
