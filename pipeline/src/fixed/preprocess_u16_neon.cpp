@@ -10,14 +10,16 @@ namespace sf::pipe::detail {
 
 namespace {
 
-inline uint16x8_t crop8(uint16x8_t d, uint16x8_t min_mm, uint16x8_t max_mm) {
-  return vandq_u16(d, vandq_u16(vcgeq_u16(d, min_mm), vcleq_u16(d, max_mm)));
+// All ones where min_mm <= d <= max_mm: d - min_mm wraps past span = max_mm - min_mm below
+// min_mm (min_mm >= 1, so a 0 is out too).
+inline uint16x8_t crop_mask(uint16x8_t d, uint16x8_t min_mm, uint16x8_t span) {
+  return vcleq_u16(vsubq_u16(d, min_mm), span);
 }
 
 // The offset d - m where d is valid and within max_diff of m, else 0; |d - m| < 2^15 since
 // both are at most kMaxFilteredDepthMm, so the int16 view of the uint16 difference is exact.
-inline int16x8_t kept_offset(uint16x8_t d, uint16x8_t m, uint16x8_t max_diff, int16x8_t& neg_count) {
-  const uint16x8_t keep = vandq_u16(vtstq_u16(d, d), vcleq_u16(vabdq_u16(d, m), max_diff));
+inline int16x8_t kept_offset(uint16x8_t d, uint16x8_t valid, uint16x8_t m, uint16x8_t max_diff, int16x8_t& neg_count) {
+  const uint16x8_t keep = vandq_u16(valid, vcleq_u16(vabdq_u16(d, m), max_diff));
   neg_count = vaddq_s16(neg_count, vreinterpretq_s16_u16(keep));
   return vreinterpretq_s16_u16(vandq_u16(vsubq_u16(d, m), keep));
 }
@@ -33,32 +35,34 @@ inline uint32x4_t mean4(uint16x4_t median, int32x4_t sum, int32x4_t count) {
 
 int reduce_row_2x2(const std::uint16_t* row0, const std::uint16_t* row1, int x_begin, int x_end,
                    const ReduceU16Params& p, std::uint16_t* out) {
-  const uint16x8_t min_mm = vdupq_n_u16(p.min_mm), max_mm = vdupq_n_u16(p.max_mm);
+  const uint16x8_t min_mm = vdupq_n_u16(p.min_mm);
+  const uint16x8_t span = vdupq_n_u16(static_cast<std::uint16_t>(p.max_mm - p.min_mm));
   const uint16x8_t max_diff = vdupq_n_u16(static_cast<std::uint16_t>(std::min(p.max_diff_mm, 65535)));
-  const uint16x8_t zero = vdupq_n_u16(0);
   int x = x_begin;
   for (; x + 8 <= x_end; x += 8) {
     const uint16x8x2_t r0 = vld2q_u16(row0 + 2 * x);
     const uint16x8x2_t r1 = vld2q_u16(row1 + 2 * x);
-    const uint16x8_t a = crop8(r0.val[0], min_mm, max_mm), b = crop8(r0.val[1], min_mm, max_mm);
-    const uint16x8_t c = crop8(r1.val[0], min_mm, max_mm), d = crop8(r1.val[1], min_mm, max_mm);
+    const uint16x8_t va = crop_mask(r0.val[0], min_mm, span), vb = crop_mask(r0.val[1], min_mm, span);
+    const uint16x8_t vc = crop_mask(r1.val[0], min_mm, span), vd = crop_mask(r1.val[1], min_mm, span);
+    const uint16x8_t a = vandq_u16(r0.val[0], va), b = vandq_u16(r0.val[1], vb);
+    const uint16x8_t c = vandq_u16(r1.val[0], vc), d = vandq_u16(r1.val[1], vd);
     // Sorting network; invalid samples (0) sort first.
     const uint16x8_t lo1 = vminq_u16(a, b), hi1 = vmaxq_u16(a, b);
     const uint16x8_t lo2 = vminq_u16(c, d), hi2 = vmaxq_u16(c, d);
     const uint16x8_t s3 = vmaxq_u16(hi1, hi2);
     const uint16x8_t m1 = vmaxq_u16(lo1, lo2), m2 = vminq_u16(hi1, hi2);
     const uint16x8_t s1 = vminq_u16(m1, m2), s2 = vmaxq_u16(m1, m2);
-    const int16x8_t neg_n = vaddq_s16(
-        vaddq_s16(vreinterpretq_s16_u16(vcgtq_u16(a, zero)), vreinterpretq_s16_u16(vcgtq_u16(b, zero))),
-        vaddq_s16(vreinterpretq_s16_u16(vcgtq_u16(c, zero)), vreinterpretq_s16_u16(vcgtq_u16(d, zero))));
+    // Minus the valid samples: each mask is -1 where valid.
+    const int16x8_t neg_n = vaddq_s16(vaddq_s16(vreinterpretq_s16_u16(va), vreinterpretq_s16_u16(vb)),
+                                      vaddq_s16(vreinterpretq_s16_u16(vc), vreinterpretq_s16_u16(vd)));
     // Lower median of the n valid ones: s1 for n = 4, s3 for n = 1, else s2 (0 when n = 0).
     uint16x8_t median = vbslq_u16(vceqq_s16(neg_n, vdupq_n_s16(-4)), s1, s2);
     median = vbslq_u16(vceqq_s16(neg_n, vdupq_n_s16(-1)), s3, median);
     int16x8_t neg_count = vdupq_n_s16(0);
-    const int16x8_t oa = kept_offset(a, median, max_diff, neg_count);
-    const int16x8_t ob = kept_offset(b, median, max_diff, neg_count);
-    const int16x8_t oc = kept_offset(c, median, max_diff, neg_count);
-    const int16x8_t od = kept_offset(d, median, max_diff, neg_count);
+    const int16x8_t oa = kept_offset(a, va, median, max_diff, neg_count);
+    const int16x8_t ob = kept_offset(b, vb, median, max_diff, neg_count);
+    const int16x8_t oc = kept_offset(c, vc, median, max_diff, neg_count);
+    const int16x8_t od = kept_offset(d, vd, median, max_diff, neg_count);
     // Offsets summed in int32: four of up to 2^14 each could pass int16.
     const int32x4_t sum_lo = vaddq_s32(vaddl_s16(vget_low_s16(oa), vget_low_s16(ob)),
                                        vaddl_s16(vget_low_s16(oc), vget_low_s16(od)));
