@@ -3,6 +3,8 @@
 # ../shared/tools/qemu-insn (README "Benchmarks"): frames 2-11 of the TUM clip (the first two
 # start the model), for the fixed engine's NEON path, its scalar path and the float reference.
 # usage: tests/insn/count-aarch64.sh [TUM_DIR]     (needs the aarch64 build: cmake --preset aarch64)
+# SCANFORGE_INSN_KERNELS=1: fixed-neon's preprocessing and tracking kernels one by one too
+# (insn_per_frame.cpp, count_kernels).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
@@ -28,9 +30,10 @@ run() {  # label, engine, extra env
       for (i = 1; i <= n; ++i) for (j = i + 1; j <= n; ++j) if (a[j] < a[i]) { t = a[i]; a[i] = a[j]; a[j] = t }
       return (n % 2) ? a[(n + 1) / 2] : (a[n / 2] + a[n / 2 + 1]) / 2
     }
+    $1 == "kernel" { kernel_name[$2 + 0] = $3; next }
     $1 == "mark" {
       id = $2; sub(":", "", id); id += 0
-      if (id >= 2000000) next  # kernel marks (SCANFORGE_INSN_KERNELS)
+      if (id >= 2000000) { kernel_count[id] = $3; next }  # kernel marks (SCANFORGE_INSN_KERNELS)
       frame += $3
       if (id >= 1000000) { pending[id - 1000000] = $3; next }
       if (id >= 3 && id <= 12) {
@@ -53,9 +56,13 @@ run() {  # label, engine, extra env
         line = line sprintf(" %s %.1f", name[s + 1], count[s] ? median(a, count[s]) / 1e6 : 0)
       }
       print line
+      for (id = 2000001; id < 2000100; ++id)
+        if (id in kernel_name && kernel_name[id] !~ /^[(]/) printf "%-14s kernel %-36s %8.3f M\n", "", kernel_name[id], kernel_count[id] / 1e6
     }'
   echo "$log" | grep '^shares:' | sed 's/^/               time /'
 }
-run fixed-neon fixed
+kernels=()
+[ "${SCANFORGE_INSN_KERNELS:-}" = 1 ] && kernels=(SCANFORGE_INSN_KERNELS=1)
+run fixed-neon fixed "${kernels[@]}"
 run fixed-scalar fixed SCANFORGE_FORCE_SCALAR=1
 run float-ref float-ref

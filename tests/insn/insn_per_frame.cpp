@@ -108,7 +108,7 @@ int count_kernels(const sf::hal::DepthFrame& previous, const sf::hal::DepthFrame
   (void)bilateral_u16(std::as_const(reduced).view(), bilateral, filtered.view(), path);
   mark_kernel(3, "bilateral_u16");
   if (!pre.run(current.depth_mm.view(), path)) return fail("preprocessing failed");
-  mark_kernel(4, "PreprocessorU16::run(all_of_it)");
+  mark_kernel(4, "PreprocessorU16::run(whole)");
   (void)build_pyramid_u16(pre.filtered().view(), pc.bilateral_sigma_depth_m, pyramid, path);
   mark_kernel(5, "build_pyramid_u16");
   for (int level = 0; level < MapPyramid::kLevels; ++level)
@@ -150,7 +150,7 @@ int count_kernels(const sf::hal::DepthFrame& previous, const sf::hal::DepthFrame
   IcpConfig no_iterations = config.icp;
   no_iterations.iterations_coarse_to_fine = {0, 0, 0};
   inliers += icp.track(live, live_previous, K, Pose::Identity(), r.T_volume_from_cam, no_iterations, path).inliers;
-  mark_kernel(16, "IcpFast::track(no_iterations)");
+  mark_kernel(16, "IcpFast::track(0_iterations:pack+verdict)");
   std::fprintf(stderr, "kernel-icp %d inliers over the five passes; points a level %d %d %d\n", inliers,
                icp.points(0).count, icp.points(1).count, icp.points(2).count);
   return 0;
