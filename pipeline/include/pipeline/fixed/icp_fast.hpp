@@ -16,15 +16,15 @@
 //   kIcpFlushLength terms per lane, then summed in double (see "Overflow behaviour").
 //
 // Overflow behaviour (icp_reduce_f32): the accumulators are float partial sums of w*a_i*a_j,
-// w*a_i*r, r*r and w, one per SIMD lane, added into double totals after at most
-// kIcpFlushLength terms a lane. Nothing overflows: |a| <= |v| + 1 with v in the volume
-// (metres, < 1e3), w <= ~3 (the weight of a point at 0.4 m), |r| <= the distance threshold,
-// so a term is < 1e7 and 64 of them < 1e9, far below FLT_MAX; the double totals hold 2^53 of
-// those. Precision: a partial of n <= 64 float terms is within (n + 2) * 2^-24 of the sum of
-// the terms' magnitudes, and adding partials in double loses nothing measurable; every path is
-// tested against that bound, against all-double sums of the same rows
-// (FixedIcp.EveryPathFindsTheSameInliersAndBoundedSumsAtVectorWidths). The sums are not bit-exact
-// across paths (lanes group the terms differently); the inlier counts are.
+// w*a_i*r (NEON: a_i*(w*r), as many roundings), r*r and w, one per SIMD lane, added into
+// double totals after at most kIcpFlushLength terms a lane. Nothing overflows: |a| <= |v| + 1
+// with v in the volume (metres, < 1e3), w <= ~3 (the weight of a point at 0.4 m), |r| <= the
+// distance threshold, so a term is < 1e7 and 64 of them < 1e9, far below FLT_MAX; the double
+// totals hold 2^53 of those. Precision: a partial of n <= 64 float terms is within
+// (n + 2) * 2^-24 of the sum of the terms' magnitudes, and adding partials in double loses
+// nothing measurable; every path is tested against that bound, against all-double sums of the
+// same rows (FixedIcp.EveryPathFindsTheSameInliersAndBoundedSumsAtVectorWidths). The sums are
+// not bit-exact across paths (lanes group the terms differently); the inlier counts are.
 // Why float, not integers (measured, FixedIcp.FloatPartialsSolveAsDoubleDoesAndIntegersDoNot, a
 // 320x240 analytic scene, 3.4 cm increment): the solved increment differs from the all-double
 // one by 2.6e-9 m with float partials, and by 2.3e-7 m (~90x more) with integer accumulation
