@@ -14,9 +14,10 @@
 // (a sample <= 0, and the sample before a crossing): a positive sample over an unobserved
 // corner is stepped past like an observed one, with a step no longer than raycast()'s.
 // With a depth hint (the frame just integrated, at this pose and resolution), a ray whose pixel
-// has a depth d first marches only the window d +- (truncation + 2 voxels + 0.006 d^2) of
-// its interval: the fused surface sits within that of the measured one (band, step, sensor
-// noise). If no hit is found there, the ray is marched again over its whole interval, from
+// has a depth d first marches only the window from d - (truncation / 4 + a voxel + 0.006 d^2)
+// to d + (truncation + 2 voxels + 0.006 d^2) of its interval: the fused surface sits within the
+// sensor noise of the measured one, and the window holds a positive sample before it and the
+// band behind it (raycast_q15.cpp, window_front). If no hit is found there, the ray is marched again over its whole interval, from
 // scratch, so a hint can only change a ray whose window holds a surface: a nearer surface in
 // front of the window would be missed, which needs the live frame to see through the model
 // there by more than the margin (a moved object). Pixels without depth march the whole interval.
