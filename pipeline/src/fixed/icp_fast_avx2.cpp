@@ -15,6 +15,9 @@
 #include "fixed/icp_fast_paths.hpp"
 
 namespace sf::pipe::icp_fast {
+
+static_assert(sizeof(Eigen::Vector3f) == 3 * sizeof(float), "model maps: points are three packed floats");
+
 namespace {
 
 // --- AVX2 ------------------------------------------------------------------------------------
@@ -104,8 +107,9 @@ SF_AVX2 IcpSums reduce_avx2_impl(const IcpPoints& pts, const IcpModelView& model
   acc.weight_sum = _mm256_setzero_ps();
   int terms = 0;
   const int full = pts.count - pts.count % 8;
-  const float* vertices = model.vertices[0].data();
-  const float* normals = model.normals[0].data();
+  // Eigen::Vector3f is three packed floats; no element is touched for an empty map (nullptr).
+  const float* vertices = reinterpret_cast<const float*>(model.vertices);
+  const float* normals = reinterpret_cast<const float*>(model.normals);
   const __m256i width = _mm256_set1_epi32(model.width);
   const __m256i last = _mm256_set1_epi32(model.width * model.height - 1);
   const __m256 zero = _mm256_setzero_ps();
@@ -249,8 +253,9 @@ SF_SSE41 IcpSums reduce_sse41_impl(const IcpPoints& pts, const IcpModelView& mod
   acc.weight_sum = _mm_setzero_ps();
   int terms = 0;
   const int full = pts.count - pts.count % 4;
-  const float* vertices = model.vertices[0].data();
-  const float* normals = model.normals[0].data();
+  // Eigen::Vector3f is three packed floats; no element is touched for an empty map (nullptr).
+  const float* vertices = reinterpret_cast<const float*>(model.vertices);
+  const float* normals = reinterpret_cast<const float*>(model.normals);
   const __m128i width = _mm_set1_epi32(model.width);
   const __m128i last = _mm_set1_epi32(model.width * model.height - 1);
   const __m128 zero = _mm_setzero_ps();

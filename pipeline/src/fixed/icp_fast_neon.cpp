@@ -162,8 +162,9 @@ IcpSums reduce_neon_impl(const IcpPoints& pts, const IcpModelView& model, const 
   const float* const pw = pts.w;
   RowGroup groups[kBlockGroups];
   const int full = pts.count - pts.count % 4;
-  const float* vertices = model.vertices[0].data();
-  const float* normals = model.normals[0].data();
+  // Eigen::Vector3f is three packed floats; no element is touched for an empty map (nullptr).
+  const float* vertices = reinterpret_cast<const float*>(model.vertices);
+  const float* normals = reinterpret_cast<const float*>(model.normals);
   // Byte offset of the map's last pixel: the one whose 16-byte load would run past the map.
   const std::uint32_t last = 12u * static_cast<std::uint32_t>(model.width * model.height - 1);
   // The rotations by lane: R in r.a, r.b and lane 0 of k; Rm in m.a, m.b and lane 1 of k; fx,
