@@ -79,14 +79,16 @@ class Volume {
     return super_skip_[s] != 0;
   }
 
-  // Trilinear raw SDF inside the cell, or in the cell `offset` voxels from it (same fractions).
-  int sample(const Cell& c, std::ptrdiff_t offset = 0) const {
-    const std::int16_t* s = sdf_ + c.base + offset;
-    const int c00 = lerp_q12(s[0], s[1], c.fx);
-    const int c01 = lerp_q12(s[sy_], s[sy_ + 1], c.fx);
-    const int c10 = lerp_q12(s[sz_], s[sz_ + 1], c.fx);
-    const int c11 = lerp_q12(s[sz_ + sy_], s[sz_ + sy_ + 1], c.fx);
-    return lerp_q12(lerp_q12(c00, c01, c.fy), lerp_q12(c10, c11, c.fy), c.fz);
+  // Trilinear raw SDF inside the cell.
+  int sample(const Cell& c) const {
+    const std::int16_t* s = sdf_ + c.base;
+    return lerp_yz(c, lerp_q12(s[0], s[1], c.fx), lerp_q12(s[sy_], s[sy_ + 1], c.fx), lerp_q12(s[sz_], s[sz_ + 1], c.fx),
+                   lerp_q12(s[sz_ + sy_], s[sz_ + sy_ + 1], c.fx));
+  }
+  // The y-then-z lerps of a sample from its cell's four x-interpolated rows (y0z0, y1z0, y0z1,
+  // y1z1): every sample in this kernel ends with these, in this order.
+  static int lerp_yz(const Cell& c, int r00, int r01, int r10, int r11) {
+    return lerp_q12(lerp_q12(r00, r01, c.fy), lerp_q12(r10, r11, c.fy), c.fz);
   }
 
   // sample(c) with the baseline vector unit (SSE2 on x86-64, NEON on aarch64): the four x-lerps
@@ -139,7 +141,7 @@ class Volume {
 #endif
   }
 
-  bool observed(const Cell& c, std::ptrdiff_t offset = 0) const { return observed_at(c.base + offset); }
+  bool observed(const Cell& c) const { return observed_at(c.base); }
   // observed() of the cell whose lowest corner is voxel `base`.
   bool observed_at(std::size_t base) const {
     const std::uint8_t* w = weight_ + base;
@@ -214,21 +216,17 @@ class Volume {
       const std::int16_t* r = s + dx + dy * sy + dz * sz;
       return lerp_q12(r[0], r[1], c.fx);
     };
-    // The y-then-z lerps of sample(), from the four rows of a cell.
-    const auto cell_value = [&](int r00, int r01, int r10, int r11) {
-      return lerp_q12(lerp_q12(r00, r01, c.fy), lerp_q12(r10, r11, c.fy), c.fz);
-    };
     // Rows at x offset 0: y in -1..2 for z in 0..1, and z in -1, 2 for y in 0..1.
     int core[4][2];  // [dy + 1][dz]
     for (int dy = -1; dy <= 2; ++dy)
       for (int dz = 0; dz <= 1; ++dz) core[dy + 1][dz] = row(0, dy, dz);
     const int z_lo[2] = {row(0, 0, -1), row(0, 1, -1)}, z_hi[2] = {row(0, 0, 2), row(0, 1, 2)};
-    const int x_plus = cell_value(row(1, 0, 0), row(1, 1, 0), row(1, 0, 1), row(1, 1, 1));
-    const int x_minus = cell_value(row(-1, 0, 0), row(-1, 1, 0), row(-1, 0, 1), row(-1, 1, 1));
-    const int y_plus = cell_value(core[2][0], core[3][0], core[2][1], core[3][1]);
-    const int y_minus = cell_value(core[0][0], core[1][0], core[0][1], core[1][1]);
-    const int z_plus = cell_value(core[1][1], core[2][1], z_hi[0], z_hi[1]);
-    const int z_minus = cell_value(z_lo[0], z_lo[1], core[1][0], core[2][0]);
+    const int x_plus = lerp_yz(c, row(1, 0, 0), row(1, 1, 0), row(1, 0, 1), row(1, 1, 1));
+    const int x_minus = lerp_yz(c, row(-1, 0, 0), row(-1, 1, 0), row(-1, 0, 1), row(-1, 1, 1));
+    const int y_plus = lerp_yz(c, core[2][0], core[3][0], core[2][1], core[3][1]);
+    const int y_minus = lerp_yz(c, core[0][0], core[1][0], core[0][1], core[1][1]);
+    const int z_plus = lerp_yz(c, core[1][1], core[2][1], z_hi[0], z_hi[1]);
+    const int z_minus = lerp_yz(c, z_lo[0], z_lo[1], core[1][0], core[2][0]);
     out = Eigen::Vector3f(0.5f * static_cast<float>(x_plus - x_minus), 0.5f * static_cast<float>(y_plus - y_minus),
                           0.5f * static_cast<float>(z_plus - z_minus));
     return true;
