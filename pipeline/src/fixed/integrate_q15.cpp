@@ -60,19 +60,6 @@ struct Frustum {
   }
 };
 
-// Farthest valid depth of the frame, in mm (0: none).
-int farthest_unit(ImageView<const std::uint16_t> depth_mm, int min_unit, int max_unit) {
-  int farthest = 0;
-  for (int v = 0; v < depth_mm.height; ++v) {
-    const std::uint16_t* row = depth_mm.row(v);
-    for (int u = 0; u < depth_mm.width; ++u) {
-      const int d = row[u];
-      farthest = (d >= min_unit && d <= max_unit && d > farthest) ? d : farthest;
-    }
-  }
-  return farthest;
-}
-
 // The farthest and the nearest valid depth (depth units) of each tile of pixels: a brick whose
 // nearest corner is beyond the farthest depth under it plus the truncation, or that covers only
 // tiles without depth, cannot change; nor can a saturated free brick whose farthest corner is a
@@ -103,6 +90,8 @@ class DepthTiles {
       }
     }
   }
+  // Farthest valid depth of the whole frame (0: none).
+  int farthest() const { return *std::max_element(far_.begin(), far_.begin() + tw_ * th_); }
   // Farthest (0 if none) and nearest (kNone if none) depth over the tiles that pixels
   // [u0, u1] x [v0, v1] touch (clamped).
   void range(int u0, int v0, int u1, int v1, int& farthest, int& nearest) const {
@@ -186,10 +175,10 @@ void tsdf_integrate_q15(TsdfVolume& volume, BrickGrid& bricks, ImageView<const s
   p.min_unit = std::max(1, static_cast<int>(std::ceil(min_depth_m * units_per_m - 1e-3f)));
   p.max_unit = std::min(65535, static_cast<int>(std::floor(max_depth_m * units_per_m + 1e-3f)));
   p.max_weight = volume.config().max_weight;
-  const int far_unit = farthest_unit(depth_mm, p.min_unit, p.max_unit);
-  if (far_unit == 0) return;  // nothing measured: no voxel changes
   DepthTiles tiles;
   tiles.build(depth_mm, p.min_unit, p.max_unit);
+  const int far_unit = tiles.farthest();
+  if (far_unit == 0) return;  // nothing measured: no voxel changes
 
   const Pose T_cam_from_volume = T_volume_from_cam.inverse();
   const Eigen::Matrix3f R = T_cam_from_volume.linear().cast<float>();
