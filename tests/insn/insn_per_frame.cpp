@@ -54,9 +54,11 @@ void mark_kernel(long k, const char* name) {
 // The fixed engine's preprocessing (as Pipeline::preprocess_stage runs it, kernel by kernel),
 // the model maps' downsampling and one track() of `current` against `previous`'s live maps as
 // the model (identity poses): the same kernels as a frame, split finer than the stages.
-// Allocation happens before the first mark.
+// K_input: the source's intrinsics; K: the pipeline's compute intrinsics. Allocation happens
+// before the first mark.
 int count_kernels(const sf::hal::DepthFrame& previous, const sf::hal::DepthFrame& current,
-                  const sf::pipe::Intrinsics& K_input, const sf::pipe::PipelineConfig& config) {
+                  const sf::pipe::Intrinsics& K_input, const sf::pipe::Intrinsics& K,
+                  const sf::pipe::PipelineConfig& config) {
   using namespace sf::pipe;
   const SimdPath path = best_simd_path(config.force_scalar);
   const int w = config.compute_width, h = config.compute_height;
@@ -74,11 +76,6 @@ int count_kernels(const sf::hal::DepthFrame& previous, const sf::hal::DepthFrame
                                  bilateral, &error) ||
       !pyramid.init(w, h, &error))
     return fail(error);
-  // As Pipeline::init makes its compute intrinsics.
-  const float sx = static_cast<float>(w) / static_cast<float>(K_input.width);
-  const float sy = static_cast<float>(h) / static_cast<float>(K_input.height);
-  const Intrinsics K{K_input.fx * sx, K_input.fy * sy, K_input.cx * sx + 0.5f * (sx - 1.0f),
-                     K_input.cy * sy + 0.5f * (sy - 1.0f), w, h};
   std::array<VertexLut, MapPyramid::kLevels> luts;
   for (int level = 0; level < MapPyramid::kLevels; ++level) luts[level].init(level_intrinsics(K, level));
   Image<std::uint16_t> reduced(w, h), filtered(w, h);
@@ -205,7 +202,8 @@ int main(int argc, char** argv) {
   const char* kernels = std::getenv("SCANFORGE_INSN_KERNELS");
   if (kernels != nullptr && *kernels == '1' && config.kernels == sf::pipe::KernelEngine::fixed && frames >= 2) {
     const int status = count_kernels(loaded[static_cast<std::size_t>(frames - 2)],
-                                     loaded[static_cast<std::size_t>(frames - 1)], K, config);
+                                     loaded[static_cast<std::size_t>(frames - 1)], K,
+                                     pipeline.compute_intrinsics(), config);
     if (status != 0) return status;
   }
   const double total = preprocess + track + integrate + raycast;
