@@ -544,8 +544,6 @@ TEST(FixedIcp, EveryPathPacksTheSameLivePoints) {
 
 // --- downsample_maps_f32 ----------------------------------------------------------------------
 
-bool same_float(float a, float b) { return (std::isnan(a) && std::isnan(b)) || a == b; }
-
 bool near_float(float a, float b, float tolerance) {
   return (std::isnan(a) && std::isnan(b)) || std::abs(a - b) <= tolerance;
 }
@@ -612,7 +610,9 @@ TEST(FixedIcp, DownsampleEqualsTheReferenceBitForBitAtVectorWidths) {
     EXPECT_LE(count_differences(scalar, want, kReferenceTolerance), kReferenceTolerance > 0 ? coarse_width + 1 : 0);
     int invalid = 0;
     for (std::size_t p = 0; p < scalar.vertices.size(); ++p) invalid += is_valid(scalar.vertices.data()[p]) ? 0 : 1;
-    if (coarse_width >= 8) EXPECT_GT(invalid, 0);
+    if (coarse_width >= 8) {
+      EXPECT_GT(invalid, 0);
+    }
     for (SimdPath path : kSimdPaths) {
       if (!simd_path_available(path)) continue;
       SurfaceMaps simd;

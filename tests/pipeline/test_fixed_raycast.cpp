@@ -282,6 +282,22 @@ TEST(FixedRaycast, SaturatedVolumeOfFreeSpaceHitsNothingAndASignFlipIsFound) {
 
 class FixedRaycastPath : public ::testing::TestWithParam<SimdPath> {};
 
+// One view raycast by the scalar path and by `path`.
+struct PathPair {
+  SurfaceMaps scalar, simd;
+  RaycastQ15Stats scalar_stats, simd_stats;
+};
+PathPair raycast_scalar_and(SimdPath path, const TsdfVolume& volume, const BrickGrid& bricks, const Intrinsics& K,
+                            const Pose& T, const RayDepthHint* hint = nullptr) {
+  PathPair out;
+  out.scalar.init(K.width, K.height);
+  out.simd.init(K.width, K.height);
+  out.scalar_stats = raycast_q15(volume, bricks, K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, out.scalar,
+                                 SimdPath::scalar, hint);
+  out.simd_stats = raycast_q15(volume, bricks, K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, out.simd, path, hint);
+  return out;
+}
+
 TEST_P(FixedRaycastPath, MatchesScalarAtImageWidthsAroundTheVectorWidth) {
   const SimdPath path = GetParam();
   if (!simd_path_available(path)) GTEST_SKIP() << to_string(path) << " is not available on this CPU or build";
@@ -294,13 +310,8 @@ TEST_P(FixedRaycastPath, MatchesScalarAtImageWidthsAroundTheVectorWidth) {
   for (int width : {3, 4, 5, 7, 8, 9}) {
     Intrinsics K = testing::test_intrinsics(width, 6);
     K.fx = K.fy = 60.0f;
-    SurfaceMaps scalar, simd;
-    scalar.init(width, 6);
-    simd.init(width, 6);
-    raycast_q15(volume, bricks, K, model.T_volume_from_cam(1), kMinDepthM, kMaxDepthM, RaycastConfig{}, scalar,
-                SimdPath::scalar);
-    raycast_q15(volume, bricks, K, model.T_volume_from_cam(1), kMinDepthM, kMaxDepthM, RaycastConfig{}, simd, path);
-    EXPECT_GT(identical_hits(scalar, simd, "width " + std::to_string(width)), 0);
+    const PathPair maps = raycast_scalar_and(path, volume, bricks, K, model.T_volume_from_cam(1));
+    EXPECT_GT(identical_hits(maps.scalar, maps.simd, "width " + std::to_string(width)), 0);
   }
 }
 
@@ -322,13 +333,46 @@ TEST_P(FixedRaycastPath, MatchesScalarOnSaturationValues) {
   BrickGrid bricks;
   bricks.init(volume);
   bricks.rebuild(volume);
-  SurfaceMaps scalar, simd;
-  scalar.init(model.K.width, model.K.height);
-  simd.init(model.K.width, model.K.height);
-  const Pose T = model.T_volume_from_cam(2);
-  raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, scalar, SimdPath::scalar);
-  raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, simd, path);
-  EXPECT_GT(identical_hits(scalar, simd, "saturation values"), static_cast<int>(scalar.vertices.size()) / 2);
+  const PathPair maps = raycast_scalar_and(path, volume, bricks, model.K, model.T_volume_from_cam(2));
+  EXPECT_GT(identical_hits(maps.scalar, maps.simd, "saturation values"),
+            static_cast<int>(maps.scalar.vertices.size()) / 2);
+}
+
+TEST_P(FixedRaycastPath, MatchesScalarWithHintsFallbacksAndUnobservedCorners) {
+  // Views fused by tsdf_integrate_q15, raycast with the view's depth as the hint, as the
+  // pipeline does; a quarter of the hint pixels are moved well in front of the surface, so those
+  // rays fall back; the weights of scattered voxels are zeroed after integration, so samples meet
+  // unobserved corners inside the band. The same pixels, vertices, normals and counts.
+  const SimdPath path = GetParam();
+  if (!simd_path_available(path)) GTEST_SKIP() << to_string(path) << " is not available on this CPU or build";
+  const CornerModel model(96);
+  TsdfVolume volume;
+  volume.init(model.config);
+  BrickGrid bricks;
+  bricks.init(volume);
+  DepthImage mm;
+  Image<float> m;
+  for (int view = 0; view < 3; ++view) {
+    model.render(view, mm, m);
+    tsdf_integrate_q15(volume, bricks, mm.view(), model.K, model.T_volume_from_cam(view), kMinDepthM, kMaxDepthM,
+                       SimdPath::scalar);
+  }
+  testing::Lcg rng(77);
+  for (std::size_t i = 0; i < volume.voxel_count(); ++i)
+    if (rng.below(64) == 0) volume.weight_data()[i] = 0;
+  bricks.rebuild(volume);
+  for (std::size_t i = 0; i < mm.size(); ++i)
+    if (mm.data()[i] != 0 && i % 4 == 0) mm.data()[i] = static_cast<std::uint16_t>(0.6f * mm.data()[i]);
+  const RayDepthHint hint{mm.view(), 0.001f};
+  const PathPair maps = raycast_scalar_and(path, volume, bricks, model.K, model.T_volume_from_cam(2), &hint);
+  EXPECT_GT(identical_hits(maps.scalar, maps.simd, "hinted, unobserved corners"),
+            static_cast<int>(maps.scalar.vertices.size()) / 4);
+  const RaycastQ15Stats& want = maps.scalar_stats;
+  const RaycastQ15Stats& got = maps.simd_stats;
+  EXPECT_GT(want.fallbacks, want.hinted / 8);
+  EXPECT_EQ(got.hinted, want.hinted);
+  EXPECT_EQ(got.fallbacks, want.fallbacks);
+  EXPECT_EQ(got.bounded_out, want.bounded_out);
 }
 
 INSTANTIATE_TEST_SUITE_P(Paths, FixedRaycastPath,

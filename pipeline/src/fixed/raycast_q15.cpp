@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "pipeline/kernels/maps_shared.hpp"
+#include "raycast_q15_lanes.hpp"
 #include "raycast_q15_ranges.hpp"
 #include "raycast_q15_volume.hpp"
 
@@ -12,6 +13,9 @@ namespace sf::pipe {
 namespace {
 
 using raycast_q15_detail::Cell;
+using raycast_q15_detail::LaneConstants;
+using raycast_q15_detail::Lanes;
+using raycast_q15_detail::LaneVolume;
 using raycast_q15_detail::TileDepthRanges;
 using raycast_q15_detail::Volume;
 
@@ -99,7 +103,8 @@ inline float window_back(float d, float truncation, float voxel) {
   return truncation + 2.0f * voxel + 0.006f * d * d;
 }
 
-// kVector: samples through Volume::sample_vector (the SIMD paths), else Volume::sample.
+// One step of the march; raycast_q15_lanes.hpp's step_lanes is the same for a vector of rays.
+// kVector: samples through Volume::sample_vector (the x86 SIMD paths), else Volume::sample.
 template <bool kVector>
 inline void advance(const Volume& vol, const MarchParams& mp, March& m) {
   constexpr float kInvRaw = 1.0f / static_cast<float>(Voxel::kMaxRaw);
@@ -158,13 +163,118 @@ inline void advance(const Volume& vol, const MarchParams& mp, March& m) {
   m.t += std::max(mp.near_step, static_cast<float>(std::abs(f)) * kInvRaw * mp.far_step);
 }
 
+#if defined(__ARM_NEON)
+// Pixels in 8x8 tiles, x fastest within a tile, then tiles x fastest: neighbouring rays read
+// the same voxels, which then stay in cache (the volume is x-fastest, so a ray's z neighbours
+// are a slice apart).
+class TileOrder {
+ public:
+  static constexpr int kTile = 8;
+  TileOrder(int width, int height) : width_(width), height_(height) {}
+  bool next(int& u, int& v) {
+    if (width_ <= 0 || tv_ >= height_) return false;
+    u = tu_ + du_;
+    v = tv_ + dv_;
+    if (++du_ < std::min(kTile, width_ - tu_)) return true;
+    du_ = 0;
+    if (++dv_ < std::min(kTile, height_ - tv_)) return true;
+    dv_ = 0;
+    tu_ += kTile;
+    if (tu_ >= width_) {
+      tu_ = 0;
+      tv_ += kTile;
+    }
+    return true;
+  }
+
+ private:
+  int width_, height_;
+  int tu_ = 0, tv_ = 0, du_ = 0, dv_ = 0;
+};
+
+// Lane i of s takes ray m's interval and direction, with no previous sample (restart()'s).
+inline __attribute__((always_inline)) void load_lane(Lanes& s, int i, const March& m) {
+  s.t[i] = m.t;
+  s.t_max[i] = m.t_max;
+  s.dgx[i] = m.ray.dg.x();
+  s.dgy[i] = m.ray.dg.y();
+  s.dgz[i] = m.ray.dg.z();
+  s.inv_x[i] = m.ray.inv_dg.x();
+  s.inv_y[i] = m.ray.inv_dg.y();
+  s.inv_z[i] = m.ray.inv_dg.z();
+  s.previous[i] = 0;
+  s.have_previous[i] = 0;
+  s.previous_checked[i] = 0;
+  s.running[i] = -1;
+}
+
+// Every pixel's ray, raycast_q15_detail::kLanes at a time (raycast_q15_lanes.hpp). start(u, v,
+// m) sets a ray up (kRunning when it is to be marched), finish(m) writes its pixel.
+template <class Start, class Finish>
+inline __attribute__((always_inline)) void march_lanes(const LaneVolume& vol, const LaneConstants& k, int width,
+                                                       int height, const Start& start, const Finish& finish,
+                                                       int& fallbacks) {
+  constexpr int kLanes = raycast_q15_detail::kLanes;
+  // Two independent groups of lanes, stepped in turn: a step waits on its own gathers, and the
+  // other group's step overlaps that wait (one group alone was 35% slower than the scalar
+  // interleaved march on x86).
+  constexpr int kGroups = 2;
+  TileOrder order(width, height);
+  March rays[kGroups][kLanes];
+  Lanes s[kGroups] = {};
+  // The next ray that needs marching, into m; false when the pixels are used up.
+  const auto refill = [&](March& m) {
+    int u = 0, v = 0;
+    while (order.next(u, v)) {
+      start(u, v, m);
+      if (m.state == March::kRunning) return true;
+      finish(m);
+    }
+    return false;
+  };
+  // Lanes of group g whose ray ended: a hinted window without a surface is marched again over
+  // the whole interval, from scratch; any other ray is finished and the lane takes the next one.
+  const auto retire = [&](Lanes& lanes, March* group) {
+#pragma GCC unroll 4
+    for (int i = 0; i < kLanes; ++i) {
+      if (!(lanes.hit[i] | lanes.miss[i])) continue;
+      March& m = group[i];
+      if (lanes.miss[i] && m.hinted) {
+        m.hinted = false;
+        ++fallbacks;
+        restart(m, m.t_full_min, m.t_full_max);
+        load_lane(lanes, i, m);
+        continue;
+      }
+      m.state = lanes.hit[i] ? March::kHit : March::kMiss;
+      m.t_hit = lanes.t_hit[i];
+      finish(m);
+      lanes.running[i] = 0;
+      if (refill(m)) load_lane(lanes, i, m);
+    }
+  };
+  for (int g = 0; g < kGroups; ++g)
+#pragma GCC unroll 4
+    for (int i = 0; i < kLanes; ++i)
+      if (refill(rays[g][i])) load_lane(s[g], i, rays[g][i]);
+  for (;;) {
+    raycast_q15_detail::LaneI running{};
+    for (int g = 0; g < kGroups; ++g) running |= s[g].running;
+    if (!raycast_q15_detail::any(running)) break;
+    for (int g = 0; g < kGroups; ++g) raycast_q15_detail::step_lanes(vol, k, s[g]);
+    for (int g = 0; g < kGroups; ++g)
+      if (raycast_q15_detail::any(s[g].hit | s[g].miss)) retire(s[g], rays[g]);
+  }
+}
+
+
+#endif  // __ARM_NEON
+
 }  // namespace
 
 RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, const Intrinsics& K,
                             const Pose& T_volume_from_cam, float near_m, float far_m, const RaycastConfig& config,
                             SurfaceMaps& out, SimdPath path, const RayDepthHint* hint, bool bound_by_bricks) {
-  // Every SIMD path samples with the baseline vector unit; the scalar path without it.
-  const bool vector = path != SimdPath::scalar && Volume::has_vector_sample();
   const Volume vol(volume, bricks);
   const Eigen::Matrix3f R = T_volume_from_cam.linear().cast<float>();
   const Eigen::Vector3f origin = T_volume_from_cam.translation().cast<float>();
@@ -248,10 +358,20 @@ RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, c
     normal = gradient / length;
   };
 
-  // Pixels in tiles: neighbouring rays read the same voxels, which then stay in cache (the
-  // volume is x-fastest, so a ray's z neighbours are a slice apart). Within a tile row, kLanes
-  // rays march interleaved.
-  constexpr int kTile = 8;
+#if defined(__ARM_NEON)
+  // NEON marches a vector of rays (raycast_q15_lanes.hpp).
+  if (path == SimdPath::neon && LaneVolume::fits_lanes(volume)) {
+    const LaneVolume lane_volume(volume, bricks);
+    const LaneConstants k{g0.x(), g0.y(), g0.z(), mp.far_step, mp.near_step, mp.nudge};
+    march_lanes(lane_volume, k, out.width(), out.height(), start, finish, stats.fallbacks);
+    return stats;
+  }
+#endif
+
+  // The scalar and x86 paths: pixels in tiles (TileOrder's), and within a tile row kLanes rays
+  // march interleaved, one step each in turn; the x86 SIMD paths sample with SSE2.
+  const bool vector = path != SimdPath::scalar && Volume::has_vector_sample();
+  constexpr int kTile = 8;  // TileOrder's tiles
   constexpr int kLanes = 4;
   March lanes[kLanes];
   for (int tv = 0; tv < out.height(); tv += kTile)

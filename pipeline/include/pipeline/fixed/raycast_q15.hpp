@@ -54,12 +54,16 @@
 // on the 2-core dev VM: tiles took the 8 m room model from 44 to 29 ms, interleaving to 23 ms;
 // eight rays were no faster than four.
 //
-// SIMD: the march is a data-dependent loop per ray (skips, band steps, early exits), so it
-// stays scalar; what the SIMD paths change is the trilinear sample: the four x-lerps of a cell
-// in one vector step (pmaddwd on SSE2, widening multiplies on NEON: the baseline vector unit of
-// each target), bit for bit what the scalar lerps give. The scalar path samples without it.
-// (A SIMD ray packet would gather 8 corners per lane and march in lock step to its slowest
-// ray; not tried.)
+// SIMD: on NEON the march runs four rays at once, one per vector lane, every lane in the scalar
+// march's state machine with the same arithmetic (raycast_q15_lanes.hpp): positions, cells,
+// brick indices, the trilinear lerps and the step decisions are vector operations, the voxel
+// loads one per lane, and a lane whose ray ends takes the next pixel at once. Same bits as the
+// scalar path. Counted on the fr1/rpy clip (aarch64, qemu): 139.3 -> 122.1 M raycast
+// instructions a frame, with two groups of four lanes stepped in turn (one group: 119.2 M, but
+// each step then waits on its own loads, which cost x86 35%). On x86 the same lanes ran 19%
+// fewer instructions but 15-35% longer (16 vector registers spill the lane state), so the x86
+// paths keep the scalar interleaved march and change only the trilinear sample: the four
+// x-lerps of a cell in one pmaddwd step (SSE2), bit for bit the scalar lerps.
 #include <cstdint>
 
 #include "pipeline/config.hpp"

@@ -1,0 +1,215 @@
+#pragma once
+// raycast_q15's march on the NEON path: kLanes rays at once, one per vector lane, each lane
+// running advance()'s state machine (raycast_q15.cpp) with the same arithmetic in the same
+// order, so that every ray takes the scalar path's samples and hits, bit for bit. A lane whose
+// ray ends takes the next pixel at once (rays do not wait for the slowest of a group), so the
+// lanes stay busy. The per-ray work (set-up, normals) stays scalar, in the caller's start and
+// finish. Private to the kernel. Written with GCC/Clang vector extensions (a gather is one load
+// per lane), so it also compiles for x86, where it was measured and not taken: with SSE4.1 or
+// AVX2 it ran 19% fewer instructions but took 15-35% longer than the scalar interleaved march
+// (BM_RaycastQ15Simd 15.3-18.6 ms against 13.4 ms; 16 vector registers spill the lane state).
+//
+// Overflow behaviour: as raycast_q15.hpp's; voxel indices are int32 lanes, so the volume must
+// hold fewer than 2^31 voxels (fits_lanes()), and lanes that do not sample index voxel 0.
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#include "pipeline/fixed/brick_grid.hpp"
+#include "pipeline/volume.hpp"
+#include "raycast_q15_volume.hpp"
+
+namespace sf::pipe::raycast_q15_detail {
+
+constexpr int kLanes = 4;
+typedef float LaneF __attribute__((vector_size(4 * kLanes)));
+typedef std::int32_t LaneI __attribute__((vector_size(4 * kLanes)));
+typedef std::uint64_t LaneBits __attribute__((vector_size(4 * kLanes)));
+
+inline __attribute__((always_inline)) bool any(LaneI mask) {
+  const LaneBits bits = __builtin_bit_cast(LaneBits, mask);
+  return (bits[0] | bits[1]) != 0;
+}
+inline __attribute__((always_inline)) LaneF broadcast(float x) { return LaneF{} + x; }
+inline __attribute__((always_inline)) LaneI broadcast(std::int32_t x) { return LaneI{} + x; }
+
+// The volume as raw arrays for lanes of voxel indices.
+struct LaneVolume {
+  const std::int16_t* sdf;
+  const std::uint8_t* weight;
+  const std::uint8_t* skip;
+  const std::uint8_t* super_skip;
+  std::int32_t nx, ny, sz;  // voxels per row, rows per slice, voxels per slice
+  std::int32_t bx, by;      // bricks per row and per column
+  std::int32_t sx, sy;      // super-bricks likewise
+  float lim_x, lim_y, lim_z;
+
+  LaneVolume(const TsdfVolume& v, const BrickGrid& b)
+      : sdf(v.sdf_data()),
+        weight(v.weight_data()),
+        skip(b.skip_data()),
+        super_skip(b.super_skip_data()),
+        nx(v.resolution().x()),
+        ny(v.resolution().y()),
+        sz(v.resolution().x() * v.resolution().y()),
+        bx(b.dims().x()),
+        by(b.dims().y()),
+        sx(b.super_dims().x()),
+        sy(b.super_dims().y()),
+        lim_x(static_cast<float>(v.resolution().x() - 1)),
+        lim_y(static_cast<float>(v.resolution().y() - 1)),
+        lim_z(static_cast<float>(v.resolution().z() - 1)) {}
+
+  static bool fits_lanes(const TsdfVolume& v) { return v.voxel_count() < (std::size_t{1} << 31); }
+
+  // Each lane's byte at flags[index].
+  static inline __attribute__((always_inline)) LaneI gather_u8(const std::uint8_t* flags, LaneI index) {
+    LaneI out;
+    for (int i = 0; i < kLanes; ++i) out[i] = flags[index[i]];
+    return out;
+  }
+  // Each lane's two voxels (x, x + 1) from index on: the int32 word's low half is voxel x.
+  inline __attribute__((always_inline)) LaneI gather_pair(LaneI index) const {
+    LaneI out;
+    for (int i = 0; i < kLanes; ++i) {
+      std::int32_t pair;
+      std::memcpy(&pair, sdf + index[i], 4);
+      out[i] = pair;
+    }
+    return out;
+  }
+  // Volume::observed_at for each lane's cell base: all eight corner weights non-zero.
+  inline __attribute__((always_inline)) LaneI observed(LaneI base) const {
+    LaneI all = broadcast(-1);
+    const std::int32_t rows[4] = {0, nx, sz, sz + nx};
+    for (int r = 0; r < 4; ++r) {
+      LaneI pair;  // the row's two weights as the low 16 bits
+      for (int i = 0; i < kLanes; ++i) {
+        std::uint16_t w;
+        std::memcpy(&w, weight + base[i] + rows[r], 2);
+        pair[i] = w;
+      }
+      all &= ((pair & 0xff) != 0) & ((pair & 0xff00) != 0);
+    }
+    return all;
+  }
+};
+
+// lerp_q12 per lane.
+inline __attribute__((always_inline)) LaneI lerp_lanes(LaneI a, LaneI b, LaneI f) {
+  return a + (((b - a) * f + (1 << (kFracBits - 1))) >> kFracBits);
+}
+// Volume::sample per lane: the four rows' x-lerps, then y, then z.
+inline __attribute__((always_inline)) LaneI sample_lanes(const LaneVolume& vol, LaneI base, LaneI fx, LaneI fy,
+                                                         LaneI fz) {
+  LaneI row[4];
+  const std::int32_t offsets[4] = {0, vol.nx, vol.sz, vol.sz + vol.nx};
+  for (int r = 0; r < 4; ++r) {
+    const LaneI pair = vol.gather_pair(base + offsets[r]);
+    row[r] = lerp_lanes((pair << 16) >> 16, pair >> 16, fx);
+  }
+  return lerp_lanes(lerp_lanes(row[0], row[1], fy), lerp_lanes(row[2], row[3], fy), fz);
+}
+
+// The hot state of kLanes marches (March's fields as lanes; masks are 0 or -1).
+struct Lanes {
+  LaneF t, t_max, t_previous, t_hit;
+  LaneF dgx, dgy, dgz, inv_x, inv_y, inv_z;
+  LaneI previous, previous_base;
+  LaneI have_previous, previous_checked, running;
+  LaneI hit, miss;  // set by step() for the lanes whose ray ended
+};
+
+struct LaneConstants {
+  float g0x, g0y, g0z;
+  float far_step, near_step, nudge;
+};
+
+// block_exit for the lanes, the super-brick's where super is set.
+inline __attribute__((always_inline)) LaneF block_exit_lanes(const Lanes& s, const LaneConstants& k, LaneI cx,
+                                                             LaneI cy, LaneI cz, LaneI super) {
+  constexpr int kBrick = BrickGrid::kSize, kSuper = BrickGrid::kSize << BrickGrid::kSuperShift;
+  const LaneI size = super ? broadcast(kSuper) : broadcast(kBrick);
+  const LaneI low = ~(size - 1);  // (c >> shift) * size for c >= 0
+  const LaneF ex = __builtin_convertvector(s.dgx > 0.0f ? (cx & low) + size : (cx & low), LaneF);
+  const LaneF ey = __builtin_convertvector(s.dgy > 0.0f ? (cy & low) + size : (cy & low), LaneF);
+  const LaneF ez = __builtin_convertvector(s.dgz > 0.0f ? (cz & low) + size : (cz & low), LaneF);
+  const LaneF tx = (ex - k.g0x) * s.inv_x, ty = (ey - k.g0y) * s.inv_y, tz = (ez - k.g0z) * s.inv_z;
+  const LaneF tyz = tz < ty ? tz : ty;  // std::min(a, b) is b < a ? b : a
+  return (tyz < tx ? tyz : tx) + k.nudge;
+}
+
+// One advance() of every running lane; sets hit (with t_hit) and miss for the rays that ended.
+inline __attribute__((always_inline)) void step_lanes(const LaneVolume& vol, const LaneConstants& k, Lanes& s) {
+  constexpr float kInvRaw = 1.0f / static_cast<float>(Voxel::kMaxRaw);
+  const LaneI in_range = s.running & (s.t < s.t_max);
+  LaneI miss = s.running & ~in_range;
+  const LaneF gx = k.g0x + s.t * s.dgx, gy = k.g0y + s.t * s.dgy, gz = k.g0z + s.t * s.dgz;
+  const LaneI inside = in_range & (gx >= 0.0f) & (gy >= 0.0f) & (gz >= 0.0f) & (gx < vol.lim_x) &
+                       (gy < vol.lim_y) & (gz < vol.lim_z);
+  LaneI far = in_range & ~inside;  // lanes that step far_step with no previous sample
+  LaneF t_next = s.t;
+  LaneI update = LaneI{};  // lanes that keep their sample as the previous one
+  LaneI f = LaneI{}, base = LaneI{};
+  LaneI hit = LaneI{};
+  if (any(inside)) {
+    const LaneF px = inside ? gx : 0.0f, py = inside ? gy : 0.0f, pz = inside ? gz : 0.0f;
+    const LaneI cx = __builtin_convertvector(px, LaneI), cy = __builtin_convertvector(py, LaneI),
+                cz = __builtin_convertvector(pz, LaneI);
+    constexpr float kScale = kFracScale;
+    const LaneI fx = __builtin_convertvector((px - __builtin_convertvector(cx, LaneF)) * kScale, LaneI);
+    const LaneI fy = __builtin_convertvector((py - __builtin_convertvector(cy, LaneF)) * kScale, LaneI);
+    const LaneI fz = __builtin_convertvector((pz - __builtin_convertvector(cz, LaneF)) * kScale, LaneI);
+    constexpr int kShift = BrickGrid::kShift, kSuperShift = BrickGrid::kShift + BrickGrid::kSuperShift;
+    const LaneI brick = ((cz >> kShift) * vol.by + (cy >> kShift)) * vol.bx + (cx >> kShift);
+    const LaneI skip = inside & (LaneVolume::gather_u8(vol.skip, brick) != 0);
+    const LaneI after_negative = s.have_previous & (s.previous < 0);
+    if (any(skip)) {
+      miss |= skip & after_negative;  // a valid positive sample comes next in raycast()
+      const LaneI jump = skip & ~after_negative;
+      const LaneI super_brick =
+          ((cz >> kSuperShift) * vol.sy + (cy >> kSuperShift)) * vol.sx + (cx >> kSuperShift);
+      const LaneI super = LaneVolume::gather_u8(vol.super_skip, jump ? super_brick : 0) != 0;
+      const LaneF exit = block_exit_lanes(s, k, cx, cy, cz, super);
+      const LaneF nudged = s.t + k.nudge;
+      t_next = jump ? (exit < nudged ? nudged : exit) : t_next;
+      s.have_previous &= ~jump;
+    }
+    const LaneI sampled = inside & ~skip;
+    if (any(sampled)) {
+      base = sampled ? (cz * vol.ny + cy) * vol.nx + cx : 0;
+      f = sample_lanes(vol, base, fx, fy, fz);
+      const LaneI negative = sampled & (f <= 0), positive = sampled & ~negative;
+      const LaneI behind = positive & after_negative;  // left a surface from behind, if observed
+      const LaneI needs_observed = negative | behind;
+      const LaneI observed = any(needs_observed) ? vol.observed(base) : LaneI{};
+      const LaneI crossing = negative & observed & s.have_previous & (s.previous > 0);
+      const LaneI needs_previous = crossing & ~s.previous_checked;
+      const LaneI previous_observed = any(needs_previous) ? vol.observed(s.previous_base) : LaneI{};
+      hit = crossing & (s.previous_checked | previous_observed);
+      miss |= behind & observed;
+      far |= (negative & ~observed) | (behind & ~observed);
+      const LaneI keep_negative = negative & observed & ~hit, keep_positive = positive & ~behind;
+      update = keep_negative | keep_positive;
+      s.previous_checked = keep_negative ? -1 : (keep_positive ? 0 : s.previous_checked);
+      if (any(hit)) {
+        const LaneF ff = __builtin_convertvector(f, LaneF);
+        const LaneF fd = __builtin_convertvector(hit ? f - s.previous : -1, LaneF);
+        s.t_hit = hit ? s.t - (s.t - s.t_previous) * ff / fd : s.t_hit;
+      }
+    }
+  }
+  const LaneF magnitude = __builtin_convertvector(f < 0 ? -f : f, LaneF) * kInvRaw * k.far_step;
+  const LaneF band_step = k.near_step < magnitude ? magnitude : k.near_step;  // std::max(near, magnitude)
+  t_next = update ? s.t + band_step : t_next;
+  t_next = far ? s.t + k.far_step : t_next;
+  s.t_previous = update ? s.t : s.t_previous;
+  s.previous = update ? f : s.previous;
+  s.previous_base = update ? base : s.previous_base;
+  s.have_previous = update ? -1 : (far ? 0 : s.have_previous);
+  s.t = t_next;
+  s.hit = hit;
+  s.miss = miss;
+}
+
+}  // namespace sf::pipe::raycast_q15_detail
