@@ -88,6 +88,20 @@ int identical_hits(const SurfaceMaps& a, const SurfaceMaps& b, const std::string
   return hits;
 }
 
+// Every voxel observed, its SDF drawn from the extremes (+-32767, 32766, +-16384, +-1, 0), in
+// runs along x so that rays also march through smooth stretches; the bricks rebuilt from it.
+void fill_with_saturation_values(const CornerModel& model, TsdfVolume& volume, BrickGrid& bricks) {
+  volume.init(model.config);
+  testing::Lcg rng(4242);
+  const std::int16_t values[] = {32767, -32767, 32766, 16384, -16384, 1, -1, 0};
+  for (std::size_t i = 0; i < volume.voxel_count(); ++i) {
+    volume.sdf_data()[i] = (i % 4 == 0 || rng.below(3) == 0) ? values[rng.below(8)] : volume.sdf_data()[i - 1];
+    volume.weight_data()[i] = 1;
+  }
+  bricks.init(volume);
+  bricks.rebuild(volume);
+}
+
 // The corner scene at 128^3, five views fused by the float integrate, bricks rebuilt from it.
 struct FloatFused {
   CornerModel model{128};
@@ -280,6 +294,65 @@ TEST(FixedRaycast, SaturatedVolumeOfFreeSpaceHitsNothingAndASignFlipIsFound) {
   EXPECT_LT(maps.normals.at(model.K.width / 2, model.K.height / 2).z(), -0.99f);  // faces the camera
 }
 
+TEST(FixedRaycast, ANormalFallsBackToItsCellsGradientWhenAnyOfItsNeighbourVoxelsIsUnobserved) {
+  // Central differences read the 24 voxels around the hit's cell (x - 1 .. x + 2 in its four
+  // rows, x and x + 1 one row and one slice either side). With one of them unobserved, the
+  // normal is the gradient inside the cell instead, which differs in a field that is not linear
+  // (the saturation values). Probe pixels 16 apart, and one ring offset at a time zeroed around
+  // all of them; a probe whose march itself read the zeroed voxel (its vertex moved) does not
+  // count, but every offset needs some probe that does.
+  const CornerModel model(48);
+  TsdfVolume volume;
+  BrickGrid bricks;
+  fill_with_saturation_values(model, volume, bricks);
+  const Pose T = model.T_volume_from_cam(2);
+  SurfaceMaps before, after;
+  before.init(model.K.width, model.K.height);
+  after.init(model.K.width, model.K.height);
+  raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, before, SimdPath::scalar);
+  std::vector<std::pair<int, Eigen::Vector3i>> probes;  // pixel index, hit cell
+  for (int v = 8; v < model.K.height; v += 16)
+    for (int u = 8; u < model.K.width; u += 16) {
+      const Eigen::Vector3f& vertex = before.vertices.at(u, v);
+      if (!is_valid(vertex)) continue;
+      const Eigen::Vector3f g = vertex.cwiseQuotient(volume.voxel_size()) - Eigen::Vector3f::Constant(0.5f);
+      const Eigen::Vector3f fraction = g - g.array().floor().matrix();
+      if ((fraction.array() < 1e-3f).any() || (fraction.array() > 1.0f - 1e-3f).any()) continue;  // cell unclear
+      probes.emplace_back(v * model.K.width + u, g.array().floor().cast<int>());
+    }
+  ASSERT_GT(probes.size(), 10u);
+  std::vector<Eigen::Vector3i> ring;
+  for (int dz = 0; dz <= 1; ++dz)
+    for (int dy = 0; dy <= 1; ++dy)
+      for (int dx : {-1, 2}) ring.emplace_back(dx, dy, dz);
+  for (int d : {-1, 2})
+    for (int e = 0; e <= 1; ++e)
+      for (int dx = 0; dx <= 1; ++dx) {
+        ring.emplace_back(dx, d, e);
+        ring.emplace_back(dx, e, d);
+      }
+  ASSERT_EQ(ring.size(), 24u);
+  const std::vector<std::uint8_t> weights(volume.weight_data(), volume.weight_data() + volume.voxel_count());
+  for (const Eigen::Vector3i& offset : ring) {
+    for (const auto& probe : probes) {
+      const Eigen::Vector3i p = probe.second + offset;
+      volume.weight_data()[volume.index(p.x(), p.y(), p.z())] = 0;
+    }
+    for (SimdPath path : {SimdPath::scalar, best_simd_path(false)}) {
+      raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, after, path);
+      int unmoved = 0;
+      for (const auto& probe : probes) {
+        const std::size_t i = static_cast<std::size_t>(probe.first);
+        if (!(after.vertices.data()[i] == before.vertices.data()[i])) continue;
+        ++unmoved;
+        EXPECT_NE(after.normals.data()[i], before.normals.data()[i]) << to_string(path) << " " << offset.transpose();
+      }
+      EXPECT_GT(unmoved, 0) << to_string(path) << " " << offset.transpose();
+    }
+    std::copy(weights.begin(), weights.end(), volume.weight_data());
+  }
+}
+
 class FixedRaycastPath : public ::testing::TestWithParam<SimdPath> {};
 
 // One view raycast by the scalar path and by `path`.
@@ -322,17 +395,8 @@ TEST_P(FixedRaycastPath, MatchesScalarOnSaturationValues) {
   if (!simd_path_available(path)) GTEST_SKIP() << to_string(path) << " is not available on this CPU or build";
   const CornerModel model(48);
   TsdfVolume volume;
-  volume.init(model.config);
-  testing::Lcg rng(4242);
-  const std::int16_t values[] = {32767, -32767, 32766, 16384, -16384, 1, -1, 0};
-  for (std::size_t i = 0; i < volume.voxel_count(); ++i) {
-    // Runs of one value along x, so that rays also march through smooth stretches.
-    volume.sdf_data()[i] = (i % 4 == 0 || rng.below(3) == 0) ? values[rng.below(8)] : volume.sdf_data()[i - 1];
-    volume.weight_data()[i] = 1;
-  }
   BrickGrid bricks;
-  bricks.init(volume);
-  bricks.rebuild(volume);
+  fill_with_saturation_values(model, volume, bricks);
   const PathPair maps = raycast_scalar_and(path, volume, bricks, model.K, model.T_volume_from_cam(2));
   EXPECT_GT(identical_hits(maps.scalar, maps.simd, "saturation values"),
             static_cast<int>(maps.scalar.vertices.size()) / 2);

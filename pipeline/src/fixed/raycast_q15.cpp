@@ -276,6 +276,7 @@ RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, c
                             const Pose& T_volume_from_cam, float near_m, float far_m, const RaycastConfig& config,
                             SurfaceMaps& out, SimdPath path, const RayDepthHint* hint, bool bound_by_bricks) {
   const Volume vol(volume, bricks);
+  const bool vector_gradient = path != SimdPath::scalar;  // Volume::central_differences_vector
   const Eigen::Matrix3f R = T_volume_from_cam.linear().cast<float>();
   const Eigen::Vector3f origin = T_volume_from_cam.translation().cast<float>();
   const Eigen::Vector3f& box = volume.config().size_m;
@@ -350,7 +351,8 @@ RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, c
     normal = invalid_point();
     if (m.state != March::kHit) return;
     Eigen::Vector3f gradient;
-    if (!vol.gradient(m.ray.g0 + m.t_hit * m.ray.dg, gradient)) return;
+    const Eigen::Vector3f g = m.ray.g0 + m.t_hit * m.ray.dg;
+    if (!(vector_gradient ? vol.gradient<true>(g, gradient) : vol.gradient<false>(g, gradient))) return;
     gradient = gradient.cwiseProduct(inv_h);  // per metre: only the direction matters
     const float length = gradient.norm();
     if (!(length > 0.0f)) return;

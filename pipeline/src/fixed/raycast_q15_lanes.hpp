@@ -21,18 +21,6 @@
 
 namespace sf::pipe::raycast_q15_detail {
 
-constexpr int kLanes = 4;
-typedef float LaneF __attribute__((vector_size(4 * kLanes)));
-typedef std::int32_t LaneI __attribute__((vector_size(4 * kLanes)));
-typedef std::uint64_t LaneBits __attribute__((vector_size(4 * kLanes)));
-
-inline __attribute__((always_inline)) bool any(LaneI mask) {
-  const LaneBits bits = __builtin_bit_cast(LaneBits, mask);
-  return (bits[0] | bits[1]) != 0;
-}
-inline __attribute__((always_inline)) LaneF broadcast(float x) { return LaneF{} + x; }
-inline __attribute__((always_inline)) LaneI broadcast(std::int32_t x) { return LaneI{} + x; }
-
 // The volume as raw arrays for lanes of voxel indices.
 struct LaneVolume {
   const std::int16_t* sdf;
@@ -95,10 +83,6 @@ struct LaneVolume {
   }
 };
 
-// lerp_q12 per lane.
-inline __attribute__((always_inline)) LaneI lerp_lanes(LaneI a, LaneI b, LaneI f) {
-  return a + (((b - a) * f + (1 << (kFracBits - 1))) >> kFracBits);
-}
 // Volume::sample per lane: the four rows' x-lerps, then y, then z.
 inline __attribute__((always_inline)) LaneI sample_lanes(const LaneVolume& vol, LaneI base, LaneI fx, LaneI fy,
                                                          LaneI fz) {

@@ -24,6 +24,29 @@ constexpr float kFracScale = static_cast<float>(1 << kFracBits);
 // a + (b - a) * f / 2^12, rounded; stays in [min(a, b), max(a, b)].
 inline int lerp_q12(int a, int b, int f) { return a + (((b - a) * f + (1 << (kFracBits - 1))) >> kFracBits); }
 
+// Vectors of kLanes int32 / float (GCC/Clang vector extensions: NEON or SSE registers); masks
+// are 0 or -1 per lane.
+constexpr int kLanes = 4;
+typedef float LaneF __attribute__((vector_size(4 * kLanes)));
+typedef std::int32_t LaneI __attribute__((vector_size(4 * kLanes)));
+typedef std::uint64_t LaneBits __attribute__((vector_size(4 * kLanes)));
+typedef std::int16_t LaneS __attribute__((vector_size(2 * kLanes)));
+
+inline __attribute__((always_inline)) bool any(LaneI mask) {
+  const LaneBits bits = __builtin_bit_cast(LaneBits, mask);
+  return (bits[0] | bits[1]) != 0;
+}
+inline __attribute__((always_inline)) LaneF broadcast(float x) { return LaneF{} + x; }
+inline __attribute__((always_inline)) LaneI broadcast(std::int32_t x) { return LaneI{} + x; }
+// lerp_q12 per lane.
+inline __attribute__((always_inline)) LaneI lerp_lanes(LaneI a, LaneI b, LaneI f) {
+  return a + (((b - a) * f + (1 << (kFracBits - 1))) >> kFracBits);
+}
+inline __attribute__((always_inline)) LaneI lerp_lanes(LaneI a, LaneI b, int f) { return lerp_lanes(a, b, broadcast(f)); }
+
+// True when none of the bytes of w is zero (the classic bit trick: a zero byte borrows).
+inline bool no_zero_byte(std::uint32_t w) { return ((w - 0x01010101u) & ~w & 0x80808080u) == 0; }
+
 // A sample point in grid units (voxel centres at integers): its cell and the Q12 fractions.
 struct Cell {
   int x, y, z;
@@ -154,19 +177,22 @@ class Volume {
   bool neighbourhood_observed(const Cell& c) const {
     const std::uint8_t* w = weight_ + c.base;
     const std::ptrdiff_t sy = static_cast<std::ptrdiff_t>(sy_), sz = static_cast<std::ptrdiff_t>(sz_);
-    bool all = true;
-    for (int dz = 0; dz <= 1; ++dz)
-      for (int dy = 0; dy <= 1; ++dy) {
-        const std::uint8_t* r = w + dy * sy + dz * sz;
-        all = all && (r[-1] != 0) & (r[0] != 0) & (r[1] != 0) & (r[2] != 0);  // x from -1 to 2
-      }
-    for (int d : {-1, 2})
-      for (int e = 0; e <= 1; ++e) {
-        const std::uint8_t* ry = w + d * sy + e * sz;  // y = -1 or 2, z = 0 or 1
-        const std::uint8_t* rz = w + e * sy + d * sz;  // z = -1 or 2, y = 0 or 1
-        all = all && (ry[0] != 0) & (ry[1] != 0) & (rz[0] != 0) & (rz[1] != 0);
-      }
-    return all;
+    const auto word = [](const std::uint8_t* p) {  // 4 weights
+      std::uint32_t v;
+      std::memcpy(&v, p, 4);
+      return v;
+    };
+    const auto pair = [](const std::uint8_t* p) {  // 2 weights
+      std::uint16_t v;
+      std::memcpy(&v, p, 2);
+      return static_cast<std::uint32_t>(v);
+    };
+    // x from -1 to 2 in the rows y, z = 0..1; the pairs x, x + 1 at y = -1, 2 and z = -1, 2.
+    return no_zero_byte(word(w - 1)) && no_zero_byte(word(w + sy - 1)) && no_zero_byte(word(w + sz - 1)) &&
+           no_zero_byte(word(w + sz + sy - 1)) && no_zero_byte(pair(w - sy) | pair(w + 2 * sy) << 16) &&
+           no_zero_byte(pair(w + sz - sy) | pair(w + sz + 2 * sy) << 16) &&
+           no_zero_byte(pair(w - sz) | pair(w + 2 * sz) << 16) &&
+           no_zero_byte(pair(w + sy - sz) | pair(w + sy + 2 * sz) << 16);
   }
 
   // Gradient of the trilinear field inside g's cell, in raw units per voxel (tsdf_cell_gradient).
@@ -202,6 +228,9 @@ class Volume {
   // The six cells share 32 voxels: their weights are checked once, and each x-interpolated row
   // value is formed once (20 of them instead of 24), each then in the same order of lerps as
   // sample(), so the result is what six sample() calls give.
+  // kVector: the x-lerps of the 20 rows in five vector lerps and the y- and z-lerps in five
+  // (the SIMD paths); the same integer lerps, so the same bits.
+  template <bool kVector = false>
   bool gradient(const Eigen::Vector3f& g, Eigen::Vector3f& out) const {
     Cell c;
     if (!cell(g, c)) return false;
@@ -209,6 +238,10 @@ class Volume {
     if (c.x < 1 || c.y < 1 || c.z < 1 || c.x + 2 > n_.x() - 1 || c.y + 2 > n_.y() - 1 || c.z + 2 > n_.z() - 1 ||
         !neighbourhood_observed(c))
       return cell_gradient(g, out);
+    if constexpr (kVector) {
+      out = central_differences_vector(c);
+      return true;
+    }
     const std::ptrdiff_t sy = static_cast<std::ptrdiff_t>(sy_), sz = static_cast<std::ptrdiff_t>(sz_);
     const std::int16_t* s = sdf_ + c.base;
     // x-lerp of the row (dy, dz) starting dx voxels from the cell's corner.
@@ -230,6 +263,54 @@ class Volume {
     out = Eigen::Vector3f(0.5f * static_cast<float>(x_plus - x_minus), 0.5f * static_cast<float>(y_plus - y_minus),
                           0.5f * static_cast<float>(z_plus - z_minus));
     return true;
+  }
+
+  // gradient()'s central differences with vectors of rows. Rows are named by (dy, dz).
+  Eigen::Vector3f central_differences_vector(const Cell& c) const {
+    const std::ptrdiff_t sy = static_cast<std::ptrdiff_t>(sy_), sz = static_cast<std::ptrdiff_t>(sz_);
+    const std::int16_t* s = sdf_ + c.base;
+    const auto quad = [](const std::int16_t* p) {  // voxels x - 1 .. x + 2 of a row
+      LaneS v;
+      std::memcpy(&v, p - 1, sizeof v);
+      return __builtin_convertvector(v, LaneI);
+    };
+    const auto pairs = [](const std::int16_t* a, const std::int16_t* b, const std::int16_t* d, const std::int16_t* e,
+                          LaneI& x0, LaneI& x1) {  // voxels x and x + 1 of four rows
+      x0 = LaneI{a[0], b[0], d[0], e[0]};
+      x1 = LaneI{a[1], b[1], d[1], e[1]};
+    };
+    // Rows (0, 0), (1, 0), (0, 1), (1, 1), transposed: column k holds voxel x - 1 + k.
+    const LaneI q00 = quad(s), q10 = quad(s + sy), q01 = quad(s + sz), q11 = quad(s + sz + sy);
+    const LaneI t0 = __builtin_shufflevector(q00, q10, 0, 4, 1, 5), t1 = __builtin_shufflevector(q01, q11, 0, 4, 1, 5);
+    const LaneI t2 = __builtin_shufflevector(q00, q10, 2, 6, 3, 7), t3 = __builtin_shufflevector(q01, q11, 2, 6, 3, 7);
+    const LaneI x_m1 = __builtin_shufflevector(t0, t1, 0, 1, 4, 5), x_0 = __builtin_shufflevector(t0, t1, 2, 3, 6, 7);
+    const LaneI x_p1 = __builtin_shufflevector(t2, t3, 0, 1, 4, 5), x_p2 = __builtin_shufflevector(t2, t3, 2, 3, 6, 7);
+    const LaneI core = lerp_lanes(x_0, x_p1, c.fx);      // the cell's own rows
+    const LaneI plus_x = lerp_lanes(x_p1, x_p2, c.fx);   // one voxel on in x
+    const LaneI minus_x = lerp_lanes(x_m1, x_0, c.fx);   // one voxel back
+    LaneI a0, a1, b0, b1;
+    pairs(s - sy, s + sz - sy, s + 2 * sy, s + sz + 2 * sy, a0, a1);  // (-1, 0), (-1, 1), (2, 0), (2, 1)
+    const LaneI y_ends = lerp_lanes(a0, a1, c.fx);
+    pairs(s - sz, s + sy - sz, s + 2 * sz, s + sy + 2 * sz, b0, b1);  // (0, -1), (1, -1), (0, 2), (1, 2)
+    const LaneI z_ends = lerp_lanes(b0, b1, c.fx);
+    // Each point's four rows as (y0 z0, y1 z0, y0 z1, y1 z1), as in sample(): the y-lerps take
+    // the even rows to the odd ones.
+    const LaneI even_x = __builtin_shufflevector(plus_x, minus_x, 0, 2, 4, 6);
+    const LaneI odd_x = __builtin_shufflevector(plus_x, minus_x, 1, 3, 5, 7);
+    // y + 1: (1, 0), (2, 0), (1, 1), (2, 1); y - 1: (-1, 0), (0, 0), (-1, 1), (0, 1).
+    const LaneI even_y = __builtin_shufflevector(core, y_ends, 1, 3, 4, 5);
+    const LaneI odd_y = __builtin_shufflevector(core, y_ends, 6, 7, 0, 2);
+    // z + 1: (0, 1), (1, 1), (0, 2), (1, 2); z - 1: (0, -1), (1, -1), (0, 0), (1, 0).
+    const LaneI even_z = __builtin_shufflevector(core, z_ends, 2, 6, 4, 0);
+    const LaneI odd_z = __builtin_shufflevector(core, z_ends, 3, 7, 5, 1);
+    const LaneI y_x = lerp_lanes(even_x, odd_x, c.fy);  // +x z0, +x z1, -x z0, -x z1
+    const LaneI y_y = lerp_lanes(even_y, odd_y, c.fy);
+    const LaneI y_z = lerp_lanes(even_z, odd_z, c.fy);
+    const LaneI xy = lerp_lanes(__builtin_shufflevector(y_x, y_y, 0, 2, 4, 6),
+                                __builtin_shufflevector(y_x, y_y, 1, 3, 5, 7), c.fz);  // +x, -x, +y, -y
+    const LaneI zz = lerp_lanes(y_z, __builtin_shufflevector(y_z, y_z, 1, 0, 3, 2), c.fz);  // +z at 0, -z at 2
+    return Eigen::Vector3f(0.5f * static_cast<float>(xy[0] - xy[1]), 0.5f * static_cast<float>(xy[2] - xy[3]),
+                           0.5f * static_cast<float>(zz[0] - zz[2]));
   }
 
  private:

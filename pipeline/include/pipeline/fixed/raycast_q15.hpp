@@ -34,7 +34,11 @@
 // (x86-64 build under qemu-x86_64 with ../shared/tools/qemu-insn), the fr1/rpy clip's raycast
 // went from 214-228 to 187-207 M instructions a frame; BM_RaycastQ15Hinted is 5-20% faster.
 // Normals: central differences of the interpolated field one voxel either side, falling back
-// to the gradient inside the hit's cell, as tsdf_gradient does.
+// to the gradient inside the hit's cell, as tsdf_gradient does. The 24 weights around the cell
+// are checked four at a time (a zero-byte test on words); the SIMD paths form the 20 row lerps
+// and the 12 y- and 6 z-lerps in ten vector lerps (Volume::central_differences_vector), the same
+// integer lerps: on the fr1/rpy clip (aarch64) 122.1 -> 115.4 M raycast instructions a frame,
+// BM_RaycastQ15Simd/Hinted 4-8% faster on x86.
 //
 // Differences from raycast(): after a skip the samples sit elsewhere along the ray, so hits move
 // by a small fraction of a voxel (linear refinement of a near-linear field); a ray that enters a
