@@ -56,15 +56,23 @@ struct LaneVolume {
     for (int i = 0; i < kLanes; ++i) out[i] = flags[index[i]];
     return out;
   }
-  // Each lane's two voxels (x, x + 1) from index on: the int32 word's low half is voxel x.
-  inline __attribute__((always_inline)) LaneI gather_pair(LaneI index) const {
-    LaneI out;
+  // The four rows of each lane's cell (y, z), (y + 1, z), (y, z + 1), (y + 1, z + 1), each as
+  // its two voxels (x, x + 1) in one int32 word, voxel x in the low half: one pointer per lane,
+  // the rows at fixed offsets from it.
+  inline __attribute__((always_inline)) void gather_rows(LaneI base, LaneI rows[4]) const {
+    const std::ptrdiff_t offsets[4] = {0, 2 * static_cast<std::ptrdiff_t>(nx), 2 * static_cast<std::ptrdiff_t>(sz),
+                                       2 * (static_cast<std::ptrdiff_t>(sz) + nx)};  // bytes
     for (int i = 0; i < kLanes; ++i) {
-      std::int32_t pair;
-      std::memcpy(&pair, sdf + index[i], 4);
-      out[i] = pair;
+      const char* p = reinterpret_cast<const char*>(sdf + base[i]);
+#if defined(__GNUC__)
+      asm("" : "+r"(p));  // one address per lane, the rows as register offsets from it
+#endif
+      for (int r = 0; r < 4; ++r) {
+        std::int32_t pair;
+        std::memcpy(&pair, p + offsets[r], 4);
+        rows[r][i] = pair;
+      }
     }
-    return out;
   }
   // Volume::observed_at for each lane's cell base: all eight corner weights non-zero.
   inline __attribute__((always_inline)) LaneI observed(LaneI base) const {
@@ -87,11 +95,8 @@ struct LaneVolume {
 inline __attribute__((always_inline)) LaneI sample_lanes(const LaneVolume& vol, LaneI base, LaneI fx, LaneI fy,
                                                          LaneI fz) {
   LaneI row[4];
-  const std::int32_t offsets[4] = {0, vol.nx, vol.sz, vol.sz + vol.nx};
-  for (int r = 0; r < 4; ++r) {
-    const LaneI pair = vol.gather_pair(base + offsets[r]);
-    row[r] = lerp_lanes((pair << 16) >> 16, pair >> 16, fx);
-  }
+  vol.gather_rows(base, row);
+  for (int r = 0; r < 4; ++r) row[r] = lerp_lanes((row[r] << 16) >> 16, row[r] >> 16, fx);
   return lerp_lanes(lerp_lanes(row[0], row[1], fy), lerp_lanes(row[2], row[3], fy), fz);
 }
 
