@@ -144,14 +144,22 @@ TEST_F(ApplianceScan, StartStopScansExportsAndBroadcastsTheFiles) {
       << (allocation_counter_sees_malloc() ? "" : "(operator new only: malloc is the sanitizer's)");
 }
 
+// A long press shorter than the default's 1.5 s: the clip's remaining 75 frames, replayed as
+// fast as the pipeline takes them, must not run out (sensor lost: paused) before it ends.
+fw::app::ApplianceConfig short_long_press(fw::app::ApplianceConfig config) {
+  config.buttons.timing.long_press_ms = 400;  // above ApplianceHarness::press's 300 ms
+  return config;
+}
+constexpr int kLongPressMs = 500;  // past short_long_press's long_press_ms
+
 TEST_F(ApplianceScan, LongPressDiscardsTheScan) {
-  ApplianceHarness h(clip_config(exports().string()));
+  ApplianceHarness h(short_long_press(clip_config(exports().string())));
   std::string error;
   ASSERT_TRUE(h.start(error)) << error;
   ASSERT_TRUE(h.wait_state(State::idle));
   h.press(hal::Button::start_stop);
   ASSERT_TRUE(h.wait_frames(10));
-  h.press(hal::Button::start_stop, 1800);  // past long_press_ms (1500)
+  h.press(hal::Button::start_stop, kLongPressMs);
   ASSERT_TRUE(h.wait_state(State::idle));
   EXPECT_EQ(h.join(), 0);
   EXPECT_EQ(h.states(), (std::vector<State>{State::boot, State::idle, State::scanning, State::idle}));
@@ -202,13 +210,13 @@ TEST_F(ApplianceScan, TerminateFinishesAndExportsTheScanInProgress) {
 }
 
 TEST_F(ApplianceScan, TerminateAfterADiscardExportsNothing) {
-  ApplianceHarness h(clip_config(exports().string()), /*exit_when_idle=*/false);
+  ApplianceHarness h(short_long_press(clip_config(exports().string())), /*exit_when_idle=*/false);
   std::string error;
   ASSERT_TRUE(h.start(error)) << error;
   ASSERT_TRUE(h.wait_state(State::idle));
   h.press(hal::Button::start_stop);
   ASSERT_TRUE(h.wait_frames(10));
-  h.press(hal::Button::start_stop, 1800);
+  h.press(hal::Button::start_stop, kLongPressMs);
   ASSERT_TRUE(h.wait_state(State::idle));
   h.appliance().request_terminate();
   EXPECT_EQ(h.join(), 0);

@@ -385,6 +385,14 @@ TEST_P(FixedRaycastPath, MatchesScalarAtImageWidthsAroundTheVectorWidth) {
     K.fx = K.fy = 60.0f;
     const PathPair maps = raycast_scalar_and(path, volume, bricks, K, model.T_volume_from_cam(1));
     EXPECT_GT(identical_hits(maps.scalar, maps.simd, "width " + std::to_string(width)), 0);
+    // An axis-aligned camera whose column 2 and row 3 rays have no x or y slope at all (the
+    // rays parallel to a box face).
+    K.cx = 2.0f;
+    K.cy = 3.0f;
+    Pose axis_aligned = Pose::Identity();
+    axis_aligned.translation() = Eigen::Vector3d(1.28, 1.28, 0.2);
+    const PathPair aligned = raycast_scalar_and(path, volume, bricks, K, axis_aligned);
+    EXPECT_GT(identical_hits(aligned.scalar, aligned.simd, "axis-aligned, width " + std::to_string(width)), 0);
   }
 }
 
