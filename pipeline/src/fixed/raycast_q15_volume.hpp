@@ -44,8 +44,6 @@ inline __attribute__((always_inline)) LaneI lerp_lanes(LaneI a, LaneI b, LaneI f
 }
 inline __attribute__((always_inline)) LaneI lerp_lanes(LaneI a, LaneI b, int f) { return lerp_lanes(a, b, broadcast(f)); }
 
-// True when none of the bytes of w is zero (the classic bit trick: a zero byte borrows).
-inline bool no_zero_byte(std::uint32_t w) { return ((w - 0x01010101u) & ~w & 0x80808080u) == 0; }
 
 // A sample point in grid units (voxel centres at integers): its cell and the Q12 fractions.
 struct Cell {
@@ -188,11 +186,14 @@ class Volume {
       return static_cast<std::uint32_t>(v);
     };
     // x from -1 to 2 in the rows y, z = 0..1; the pairs x, x + 1 at y = -1, 2 and z = -1, 2.
-    return no_zero_byte(word(w - 1)) && no_zero_byte(word(w + sy - 1)) && no_zero_byte(word(w + sz - 1)) &&
-           no_zero_byte(word(w + sz + sy - 1)) && no_zero_byte(pair(w - sy) | pair(w + 2 * sy) << 16) &&
-           no_zero_byte(pair(w + sz - sy) | pair(w + sz + 2 * sy) << 16) &&
-           no_zero_byte(pair(w - sz) | pair(w + 2 * sz) << 16) &&
-           no_zero_byte(pair(w + sy - sz) | pair(w + sy + 2 * sz) << 16);
+    // The classic zero-byte bit trick (a zero byte borrows), OR-ed over the words: no early exit,
+    // since nearly every hit passes.
+    const auto zero_bytes = [](std::uint32_t v) { return (v - 0x01010101u) & ~v & 0x80808080u; };
+    return (zero_bytes(word(w - 1)) | zero_bytes(word(w + sy - 1)) | zero_bytes(word(w + sz - 1)) |
+            zero_bytes(word(w + sz + sy - 1)) | zero_bytes(pair(w - sy) | pair(w + 2 * sy) << 16) |
+            zero_bytes(pair(w + sz - sy) | pair(w + sz + 2 * sy) << 16) |
+            zero_bytes(pair(w - sz) | pair(w + 2 * sz) << 16) |
+            zero_bytes(pair(w + sy - sz) | pair(w + sy + 2 * sz) << 16)) == 0;
   }
 
   // Gradient of the trilinear field inside g's cell, in raw units per voxel (tsdf_cell_gradient).
@@ -235,8 +236,9 @@ class Volume {
     Cell c;
     if (!cell(g, c)) return false;
     // Both neighbouring cells inside: cell index - 1 >= 0 and + 1 < n - 1, on every axis.
-    if (c.x < 1 || c.y < 1 || c.z < 1 || c.x + 2 > n_.x() - 1 || c.y + 2 > n_.y() - 1 || c.z + 2 > n_.z() - 1 ||
-        !neighbourhood_observed(c))
+    // (As unsigned differences: c - 1 in [0, n - 4].)
+    const auto within = [](int i, int n) { return static_cast<unsigned>(i - 1) <= static_cast<unsigned>(n - 4); };
+    if (!(within(c.x, n_.x()) & within(c.y, n_.y()) & within(c.z, n_.z())) || !neighbourhood_observed(c))
       return cell_gradient(g, out);
     if constexpr (kVector) {
       out = central_differences_vector(c);
@@ -275,9 +277,15 @@ class Volume {
       return __builtin_convertvector(v, LaneI);
     };
     const auto pairs = [](const std::int16_t* a, const std::int16_t* b, const std::int16_t* d, const std::int16_t* e,
-                          LaneI& x0, LaneI& x1) {  // voxels x and x + 1 of four rows
-      x0 = LaneI{a[0], b[0], d[0], e[0]};
-      x1 = LaneI{a[1], b[1], d[1], e[1]};
+                          LaneI& x0, LaneI& x1) {  // voxels x and x + 1 of four rows, a word each
+      std::int32_t w[4];
+      std::memcpy(&w[0], a, 4);
+      std::memcpy(&w[1], b, 4);
+      std::memcpy(&w[2], d, 4);
+      std::memcpy(&w[3], e, 4);
+      const LaneI words{w[0], w[1], w[2], w[3]};
+      x0 = (words << 16) >> 16;  // the low half: voxel x
+      x1 = words >> 16;
     };
     // Rows (0, 0), (1, 0), (0, 1), (1, 1), transposed: column k holds voxel x - 1 + k.
     const LaneI q00 = quad(s), q10 = quad(s + sy), q01 = quad(s + sz), q11 = quad(s + sz + sy);
