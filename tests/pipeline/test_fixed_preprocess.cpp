@@ -141,6 +141,24 @@ TEST(FixedBilateralTables, WideSigmasGetACoarserStepAndAWeightShiftThatKeepsSums
 
 // ---- block reduction ------------------------------------------------------------------------
 
+// Every available SIMD path's reduce_depth_u16 of `in` equals the scalar path's; how many output
+// pixels are valid.
+int expect_every_path_reduces_like_scalar(const DepthImage& in, const ReduceU16Params& p, int w, int h) {
+  DepthImage scalar(w, h), simd(w, h);
+  EXPECT_TRUE(reduce_depth_u16(in.view(), p, scalar.view(), SimdPath::scalar));
+  for (const SimdPath path : kSimdPaths) {
+    if (!simd_path_available(path)) continue;
+    simd.fill(1);
+    EXPECT_TRUE(reduce_depth_u16(in.view(), p, simd.view(), path));
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        EXPECT_EQ(simd.at(x, y), scalar.at(x, y)) << to_string(path) << " w " << w << " at " << x << "," << y;
+  }
+  int valid = 0;
+  for (std::size_t i = 0; i < scalar.size(); ++i) valid += scalar.data()[i] != 0 ? 1 : 0;
+  return valid;
+}
+
 TEST(FixedReduce, EverySimdPathEqualsScalarAroundTheVectorWidthWithEdgeValues) {
   for (const int w : {1, 3, 4, 5, 7, 8, 9, 15, 16, 17, 33}) {
     const int h = 5;
@@ -152,15 +170,28 @@ TEST(FixedReduce, EverySimdPathEqualsScalarAroundTheVectorWidthWithEdgeValues) {
       p.y_begin = 1;
     }
     const DepthImage in = edge_case_frame_mm(2 * w, 2 * h, p, static_cast<unsigned>(w));
-    DepthImage scalar(w, h), simd(w, h);
-    ASSERT_TRUE(reduce_depth_u16(in.view(), p, scalar.view(), SimdPath::scalar));
-    for (const SimdPath path : kSimdPaths) {
-      if (!simd_path_available(path)) continue;
-      simd.fill(1);
-      ASSERT_TRUE(reduce_depth_u16(in.view(), p, simd.view(), path));
-      for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x)
-          ASSERT_EQ(simd.at(x, y), scalar.at(x, y)) << to_string(path) << " w " << w << " at " << x << "," << y;
+    expect_every_path_reduces_like_scalar(in, p, w, h);
+  }
+}
+
+TEST(FixedReduce, EverySimdPathEqualsScalarForOneByOneBlocks) {
+  // Compute size equal to the input's: the SIMD paths copy the cropped samples in a loop of
+  // their own; with an ROI on some widths, and the range's edge values.
+  for (const int w : {1, 7, 8, 9, 16, 17, 33}) {
+    const int h = 5;
+    ReduceU16Params p;
+    std::string error;
+    ASSERT_TRUE(reduce_u16_params(PreprocessConfig{}, w, h, w, h, p, &error)) << error;
+    if (w % 2 == 1) {
+      p.x_begin = 1;
+      p.x_end = w - 1;
+      p.y_begin = 1;
+      p.y_end = h - 1;
+    }
+    const DepthImage in = edge_case_frame_mm(w, h, p, static_cast<unsigned>(w));
+    const int valid = expect_every_path_reduces_like_scalar(in, p, w, h);
+    if (w >= 8) {
+      EXPECT_GT(valid, 0) << w;
     }
   }
 }

@@ -1,5 +1,6 @@
 #include "pipeline/fixed/preprocess_u16.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <utility>
@@ -130,11 +131,36 @@ void reduce_depth_u16_scalar(DepthView in_mm, const ReduceU16Params& p, ImageVie
 
 }  // namespace detail
 
+namespace {
+
+// reduce_u16_at for 1x1 blocks: the cropped sample in quarter millimetres. A loop the compiler
+// vectorises (the SIMD paths' form for a compute size equal to the input's).
+void reduce_depth_u16_unit(DepthView in_mm, const ReduceU16Params& p, ImageView<std::uint16_t> out_q) {
+  const int x_begin = std::clamp(p.x_begin, 0, out_q.width), x_end = std::clamp(p.x_end, x_begin, out_q.width);
+  for (int y = 0; y < out_q.height; ++y) {
+    std::uint16_t* out = out_q.row(y);
+    const bool row_kept = y >= p.y_begin && y < p.y_end;
+    const std::uint16_t* in = in_mm.row(y);
+    for (int x = 0; x < out_q.width; ++x) out[x] = 0;
+    if (!row_kept) continue;
+    for (int x = x_begin; x < x_end; ++x) {
+      const std::uint16_t d = in[x];
+      out[x] = (d >= p.min_mm && d <= p.max_mm) ? static_cast<std::uint16_t>(kFilteredUnitsPerMm * d) : 0;
+    }
+  }
+}
+
+}  // namespace
+
 bool reduce_depth_u16(DepthView in_mm, const ReduceU16Params& p, ImageView<std::uint16_t> out_q, SimdPath path) {
   if (!usable(in_mm) || !usable(out_q) || p.factor_x < 1 || p.factor_y < 1 ||
       in_mm.width != out_q.width * p.factor_x || in_mm.height != out_q.height * p.factor_y ||
       static_cast<const void*>(in_mm.data) == static_cast<const void*>(out_q.data))
     return false;
+  if (path != SimdPath::scalar && p.factor_x == 1 && p.factor_y == 1) {
+    reduce_depth_u16_unit(in_mm, p, out_q);
+    return true;
+  }
   if constexpr (detail::kBuildHasX86Paths) {
     if (path == SimdPath::avx2) {
       detail::reduce_depth_u16_avx2(in_mm, p, out_q);
