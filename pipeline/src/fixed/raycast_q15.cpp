@@ -1,10 +1,7 @@
 #include "pipeline/fixed/raycast_q15.hpp"
 
 #include <algorithm>
-#include <cmath>
-#include <cstdint>
 
-#include "pipeline/kernels/maps_shared.hpp"
 #include "raycast_q15_lanes.hpp"
 #include "raycast_q15_march.hpp"
 #include "raycast_q15_rays.hpp"
@@ -137,7 +134,6 @@ inline void march_lanes(const LaneVolume& vol, const LaneConstants& k, int width
   }
 }
 
-
 #endif  // __ARM_NEON
 
 }  // namespace
@@ -165,10 +161,11 @@ RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, c
   }
 #endif
 
-  // The scalar and x86 paths: pixels in tiles (TileOrder's), and within a tile row kLanes rays
-  // march interleaved, one step each in turn; the x86 SIMD paths sample with SSE2.
+  // The scalar and x86 paths: pixels in 8x8 tiles (neighbouring rays read the same voxels, which
+  // then stay in cache), and within a tile row kLanes rays march interleaved, one step each in
+  // turn; the x86 SIMD paths set rays up in vector lanes and sample with SSE2.
   const bool vector = path != SimdPath::scalar && Volume::has_vector_sample();
-  constexpr int kTile = 8;  // TileOrder's tiles
+  constexpr int kTile = 8;
   constexpr int kLanes = 4;
   March lanes[kLanes];
   for (int tv = 0; tv < out.height(); tv += kTile)

@@ -237,7 +237,7 @@ class Volume {
     if (!cell(g, c)) return false;
     // Both neighbouring cells inside: cell index - 1 >= 0 and + 1 < n - 1, on every axis.
     // (As unsigned differences: c - 1 in [0, n - 4].)
-    const auto within = [](int i, int n) { return static_cast<unsigned>(i - 1) <= static_cast<unsigned>(n - 4); };
+    const auto within = [](int i, int n) -> int { return static_cast<unsigned>(i - 1) <= static_cast<unsigned>(n - 4); };
     if (!(within(c.x, n_.x()) & within(c.y, n_.y()) & within(c.z, n_.z())) || !neighbourhood_observed(c))
       return cell_gradient(g, out);
     if constexpr (kVector) {

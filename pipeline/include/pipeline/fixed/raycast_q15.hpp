@@ -66,8 +66,12 @@
 // instructions a frame, with two groups of four lanes stepped in turn (one group: 119.2 M, but
 // each step then waits on its own loads, which cost x86 35%). On x86 the same lanes ran 19%
 // fewer instructions but 15-35% longer (16 vector registers spill the lane state), so the x86
-// paths keep the scalar interleaved march and change only the trilinear sample: the four
-// x-lerps of a cell in one pmaddwd step (SSE2), bit for bit the scalar lerps.
+// paths keep the scalar interleaved march with a vector trilinear sample: the four x-lerps of a
+// cell in one pmaddwd step (SSE2), bit for bit the scalar lerps. Every SIMD path sets its rays
+// up four pixels of a tile row at a time in vector lanes, from the same body as the scalar
+// set-up (raycast_q15_rays.hpp; raycast_q15.cpp is built without FP contraction, so that a lane
+// rounds as a scalar does): 108.7 -> 102.7 M NEON raycast instructions a frame, and
+// BM_RaycastQ15Hinted 14-17% faster on x86.
 #include <cstdint>
 
 #include "pipeline/config.hpp"
