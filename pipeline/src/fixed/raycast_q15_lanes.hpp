@@ -1,10 +1,10 @@
 #pragma once
 // raycast_q15's march on the NEON path: kLanes rays at once, one per vector lane, each lane
-// running advance()'s state machine (raycast_q15.cpp) with the same arithmetic in the same
-// order, so that every ray takes the scalar path's samples and hits, bit for bit. A lane whose
-// ray ends takes the next pixel at once (rays do not wait for the slowest of a group), so the
-// lanes stay busy. The per-ray work (set-up, normals) stays scalar, in the caller's start and
-// finish. Private to the kernel. Written with GCC/Clang vector extensions (a gather is one load
+// running advance()'s state machine (raycast_q15_march.hpp) with the same arithmetic in the
+// same order, so that every ray takes the scalar path's samples and hits, bit for bit. A lane
+// whose ray ends takes the next pixel at once (rays do not wait for the slowest of a group), so
+// the lanes stay busy. The per-ray work (set-up, normals) is Rays' (raycast_q15_rays.hpp).
+// Private to the kernel. Written with GCC/Clang vector extensions (a gather is one load
 // per lane), so it also compiles for x86, where it was measured and not taken: with SSE4.1 or
 // AVX2 it ran 19% fewer instructions but took 15-35% longer than the scalar interleaved march
 // (BM_RaycastQ15Simd 15.3-18.6 ms against 13.4 ms; 16 vector registers spill the lane state).
@@ -106,7 +106,7 @@ struct Lanes {
   LaneF dgx, dgy, dgz, inv_x, inv_y, inv_z;
   LaneI previous, previous_base;
   LaneI have_previous, previous_checked, running;
-  LaneI hit, miss;  // set by step() for the lanes whose ray ended
+  LaneI hit, miss;  // set by step_lanes() for the lanes whose ray ended
 };
 
 struct LaneConstants {
