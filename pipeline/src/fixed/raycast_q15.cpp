@@ -17,7 +17,6 @@ using raycast_q15_detail::MarchParams;
 using raycast_q15_detail::Rays;
 using raycast_q15_detail::Volume;
 
-#if defined(__ARM_NEON)
 // Pixels in 8x8 tiles, x fastest within a tile, then tiles x fastest: neighbouring rays read
 // the same voxels, which then stay in cache (the volume is x-fastest, so a ray's z neighbours
 // are a slice apart).
@@ -51,6 +50,7 @@ class TileOrder {
   int tu_ = 0, tv_ = 0, du_ = 0, dv_ = 0;
 };
 
+#if defined(__ARM_NEON)
 // Lane i of s takes ray m's interval and direction, with no previous sample (restart()'s).
 inline __attribute__((always_inline)) void load_lane(Lanes& s, int i, const March& m) {
   s.t[i] = m.t;
@@ -161,43 +161,36 @@ RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, c
   }
 #endif
 
-  // The scalar and x86 paths: pixels in 8x8 tiles (neighbouring rays read the same voxels, which
-  // then stay in cache), and within a tile row kLanes rays march interleaved, one step each in
-  // turn; the x86 SIMD paths set rays up in vector lanes and sample with SSE2.
+  // The scalar and x86 paths: TileOrder's groups, the rays of a group marching interleaved, one
+  // step each in turn; the x86 SIMD paths set rays up in vector lanes and sample with SSE2.
   const bool vector = path != SimdPath::scalar && Volume::has_vector_sample();
-  constexpr int kTile = 8;
-  constexpr int kLanes = 4;
-  March lanes[kLanes];
-  for (int tv = 0; tv < out.height(); tv += kTile)
-    for (int tu = 0; tu < out.width(); tu += kTile)
-      for (int v = tv; v < std::min(tv + kTile, out.height()); ++v) {
-        const int u_end = std::min(tu + kTile, out.width());
-        for (int u0 = tu; u0 < u_end; u0 += kLanes) {
-          const int count = std::min(kLanes, u_end - u0);
-          if (vector)
-            rays.start_lanes(u0, v, count, lanes);
-          else
-            for (int i = 0; i < count; ++i) rays.start(u0 + i, v, lanes[i]);
-          bool running = true;
-          while (running) {
-            running = false;
-            for (int i = 0; i < count; ++i) {
-              if (lanes[i].state != March::kRunning) continue;
-              if (vector)
-                advance<true>(vol, mp, lanes[i]);
-              else
-                advance<false>(vol, mp, lanes[i]);
-              if (lanes[i].state == March::kMiss && lanes[i].hinted) {  // no surface in the window
-                lanes[i].hinted = false;
-                ++stats.fallbacks;
-                restart(lanes[i], lanes[i].t_full_min, lanes[i].t_full_max);
-              }
-              running = running || lanes[i].state == March::kRunning;
-            }
-          }
-          for (int i = 0; i < count; ++i) rays.finish(lanes[i]);
+  TileOrder order(out.width(), out.height());
+  March lanes[TileOrder::kGroup];
+  int u0 = 0, v = 0, count = 0;
+  while (order.next(u0, v, count)) {
+    if (vector)
+      rays.start_lanes(u0, v, count, lanes);
+    else
+      for (int i = 0; i < count; ++i) rays.start(u0 + i, v, lanes[i]);
+    bool running = true;
+    while (running) {
+      running = false;
+      for (int i = 0; i < count; ++i) {
+        if (lanes[i].state != March::kRunning) continue;
+        if (vector)
+          advance<true>(vol, mp, lanes[i]);
+        else
+          advance<false>(vol, mp, lanes[i]);
+        if (lanes[i].state == March::kMiss && lanes[i].hinted) {  // no surface in the window
+          lanes[i].hinted = false;
+          ++stats.fallbacks;
+          restart(lanes[i], lanes[i].t_full_min, lanes[i].t_full_max);
         }
+        running = running || lanes[i].state == March::kRunning;
       }
+    }
+    for (int i = 0; i < count; ++i) rays.finish(lanes[i]);
+  }
   return stats;
 }
 

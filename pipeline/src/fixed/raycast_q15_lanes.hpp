@@ -96,7 +96,7 @@ inline __attribute__((always_inline)) LaneI sample_lanes(const LaneVolume& vol, 
                                                          LaneI fz) {
   LaneI row[4];
   vol.gather_rows(base, row);
-  for (int r = 0; r < 4; ++r) row[r] = lerp_lanes((row[r] << 16) >> 16, row[r] >> 16, fx);
+  for (int r = 0; r < 4; ++r) row[r] = lerp_lanes(voxel_x(row[r]), voxel_x1(row[r]), fx);
   return lerp_lanes(lerp_lanes(row[0], row[1], fy), lerp_lanes(row[2], row[3], fy), fz);
 }
 
@@ -145,10 +145,9 @@ inline __attribute__((always_inline)) void step_lanes(const LaneVolume& vol, con
     const LaneF px = inside ? gx : 0.0f, py = inside ? gy : 0.0f, pz = inside ? gz : 0.0f;
     const LaneI cx = __builtin_convertvector(px, LaneI), cy = __builtin_convertvector(py, LaneI),
                 cz = __builtin_convertvector(pz, LaneI);
-    constexpr float kScale = kFracScale;
-    const LaneI fx = __builtin_convertvector((px - __builtin_convertvector(cx, LaneF)) * kScale, LaneI);
-    const LaneI fy = __builtin_convertvector((py - __builtin_convertvector(cy, LaneF)) * kScale, LaneI);
-    const LaneI fz = __builtin_convertvector((pz - __builtin_convertvector(cz, LaneF)) * kScale, LaneI);
+    const LaneI fx = __builtin_convertvector((px - __builtin_convertvector(cx, LaneF)) * kFracScale, LaneI);
+    const LaneI fy = __builtin_convertvector((py - __builtin_convertvector(cy, LaneF)) * kFracScale, LaneI);
+    const LaneI fz = __builtin_convertvector((pz - __builtin_convertvector(cz, LaneF)) * kFracScale, LaneI);
     constexpr int kShift = BrickGrid::kShift, kSuperShift = BrickGrid::kShift + BrickGrid::kSuperShift;
     const LaneI brick = ((cz >> kShift) * vol.by + (cy >> kShift)) * vol.bx + (cx >> kShift);
     const LaneI skip = inside & (LaneVolume::gather_u8(vol.skip, brick) != 0);

@@ -36,14 +36,16 @@ inline __attribute__((always_inline)) bool any(LaneI mask) {
   const LaneBits bits = __builtin_bit_cast(LaneBits, mask);
   return (bits[0] | bits[1]) != 0;
 }
-inline __attribute__((always_inline)) LaneF broadcast(float x) { return LaneF{} + x; }
 inline __attribute__((always_inline)) LaneI broadcast(std::int32_t x) { return LaneI{} + x; }
 // lerp_q12 per lane.
 inline __attribute__((always_inline)) LaneI lerp_lanes(LaneI a, LaneI b, LaneI f) {
   return a + (((b - a) * f + (1 << (kFracBits - 1))) >> kFracBits);
 }
 inline __attribute__((always_inline)) LaneI lerp_lanes(LaneI a, LaneI b, int f) { return lerp_lanes(a, b, broadcast(f)); }
-
+// Words that each hold two voxels (x, x + 1) of a row, voxel x in the low half: voxel x's
+// lane and voxel x + 1's, sign-extended.
+inline __attribute__((always_inline)) LaneI voxel_x(LaneI pairs) { return (pairs << 16) >> 16; }
+inline __attribute__((always_inline)) LaneI voxel_x1(LaneI pairs) { return pairs >> 16; }
 
 // A sample point in grid units (voxel centres at integers): its cell and the Q12 fractions.
 struct Cell {
@@ -284,8 +286,8 @@ class Volume {
       std::memcpy(&w[2], d, 4);
       std::memcpy(&w[3], e, 4);
       const LaneI words{w[0], w[1], w[2], w[3]};
-      x0 = (words << 16) >> 16;  // the low half: voxel x
-      x1 = words >> 16;
+      x0 = voxel_x(words);
+      x1 = voxel_x1(words);
     };
     // Rows (0, 0), (1, 0), (0, 1), (1, 1), transposed: column k holds voxel x - 1 + k.
     const LaneI q00 = quad(s), q10 = quad(s + sy), q01 = quad(s + sz), q11 = quad(s + sz + sy);
