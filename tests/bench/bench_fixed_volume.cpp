@@ -228,7 +228,8 @@ void raycast_q15(benchmark::State& state, pipe::SimdPath path, bool hinted, bool
   count_hits(state, maps, seq);
   if (hinted) {
     state.counters["hinted_frac"] = static_cast<double>(stats.hinted) / static_cast<double>(pixels(seq.K_compute));
-    state.counters["fallback_frac"] = static_cast<double>(stats.fallbacks) / static_cast<double>(pixels(seq.K_compute));
+    state.counters["no_depth_in_tile_frac"] =
+        static_cast<double>(stats.no_depth_in_tile) / static_cast<double>(pixels(seq.K_compute));
   }
   if (bounded)
     state.counters["bounded_out_frac"] =

@@ -135,12 +135,10 @@ TEST(FixedRaycast, MatchesTheFloatRaycastOnTheSameVolume) {
 
 // Six views fused by tsdf_integrate_q15 (which keeps the bricks, as in the engine), each
 // raycast by both kernels after its integration; hinted: with the view's depth as the hint, as
-// the pipeline raycasts. misses_with_depth: rays with a depth that hit nothing (a hinted ray
-// that misses falls back, and may miss again).
+// the pipeline raycasts.
 struct FusedViews {
   Agreement agreement;
   RaycastQ15Stats stats;
-  int misses_with_depth = 0;
   double voxel_mm = 0;
 };
 FusedViews raycast_fused_views(bool hinted) {
@@ -166,9 +164,7 @@ FusedViews raycast_fused_views(bool hinted) {
     const RaycastQ15Stats stats = raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, config, fixed,
                                               SimdPath::scalar, hinted ? &hint : nullptr);
     out.stats.hinted += stats.hinted;
-    out.stats.fallbacks += stats.fallbacks;
-    for (std::size_t i = 0; i < mm.size(); ++i)
-      out.misses_with_depth += (mm.data()[i] != 0 && !is_valid(fixed.vertices.data()[i])) ? 1 : 0;
+    out.stats.no_depth_in_tile += stats.no_depth_in_tile;
     compare(reference, fixed, out.agreement);
   }
   return out;
@@ -183,14 +179,14 @@ TEST(FixedRaycast, MatchesTheFloatRaycastOnAModelFusedByTheQ15Kernel) {
 TEST(FixedRaycast, WithTheFramesDepthAsHintStillMatchesTheFloatRaycast) {
   const FusedViews views = raycast_fused_views(true);
   expect_close(views.agreement, views.voxel_mm, "hinted");
-  EXPECT_GT(views.stats.hinted, static_cast<int>(views.agreement.both / 2));  // the hint was used...
-  // ...and its windows held the surface: fallbacks that then hit are under 1 % of the rays.
-  EXPECT_LT(views.stats.fallbacks - views.misses_with_depth, views.stats.hinted / 100);
+  // The hint was used, and its windows held the surface: 99 % of the float raycast's hits are
+  // found (expect_close).
+  EXPECT_GT(views.stats.hinted, static_cast<int>(views.agreement.both / 2));
 }
 
-TEST(FixedRaycast, AHintWindowWithoutSurfaceFallsBackToTheWholeRayExactly) {
-  // Every window lies in free space, so every hinted ray is marched again from scratch: the
-  // maps are those of the raycast without a hint, bit for bit.
+TEST(FixedRaycast, AHintWindowWithoutSurfaceIsAMiss) {
+  // Every window lies in free space, well in front of the walls that the raycast without a hint
+  // finds: every hinted ray misses.
   const FloatFused fused;
   const CornerModel& model = fused.model;
   const TsdfVolume& volume = fused.volume;
@@ -212,8 +208,65 @@ TEST(FixedRaycast, AHintWindowWithoutSurfaceFallsBackToTheWholeRayExactly) {
   const RaycastQ15Stats stats = raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{},
                                             hinted, SimdPath::scalar, &hint, false);
   EXPECT_GT(stats.hinted, 1000);
-  EXPECT_EQ(stats.fallbacks, stats.hinted);
-  EXPECT_GT(identical_hits(plain, hinted, "hinted"), 1000);
+  int plain_hits = 0, hinted_hits = 0;
+  for (std::size_t i = 0; i < plain.vertices.size(); ++i) {
+    plain_hits += is_valid(plain.vertices.data()[i]) ? 1 : 0;
+    hinted_hits += is_valid(hinted.vertices.data()[i]) ? 1 : 0;
+  }
+  EXPECT_GT(plain_hits, 1000);
+  EXPECT_EQ(hinted_hits, 0);
+}
+
+TEST(FixedRaycast, APixelWithoutDepthMarchesItsTilesDepthRangeOrNothing) {
+  // Holes in the hint: single pixels and 3x3 blocks without depth inside tiles that have depth
+  // hit the walls as the raycast without a hint does (within a fraction of a voxel: the window
+  // starts elsewhere); an 8x8 tile without any depth is not marched.
+  const FloatFused fused;
+  const CornerModel& model = fused.model;
+  const int w = model.K.width, h = model.K.height;
+  ASSERT_GE(w, 32);
+  ASSERT_GE(h, 32);
+  DepthImage mm;
+  Image<float> m;
+  model.render(2, mm, m);
+  for (int v = 8; v < 16; ++v)  // tile (1, 1)
+    for (int u = 8; u < 16; ++u) mm.at(u, v) = 0;
+  int holes = 0;
+  for (int v = 16; v + 3 <= h; v += 8)
+    for (int u = 16; u + 3 <= w; u += 8)
+      if (mm.at(u, v) != 0) {
+        ++holes;
+        for (int dv = 0; dv < 3; ++dv)
+          for (int du = 0; du < (v % 16 == 0 ? 3 : 1); ++du) mm.at(u + 1 + du, v + 1 + dv) = 0;
+      }
+  ASSERT_GT(holes, 20);
+  const Pose T = model.T_volume_from_cam(2);
+  SurfaceMaps plain, hinted;
+  plain.init(w, h);
+  hinted.init(w, h);
+  raycast_q15(fused.volume, fused.bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, plain, SimdPath::scalar);
+  const RayDepthHint hint{mm.view(), 0.001f};
+  const RaycastQ15Stats stats = raycast_q15(fused.volume, fused.bricks, model.K, T, kMinDepthM, kMaxDepthM,
+                                            RaycastConfig{}, hinted, SimdPath::scalar, &hint);
+  EXPECT_EQ(stats.no_depth_in_tile, 64);
+  for (int v = 8; v < 16; ++v)
+    for (int u = 8; u < 16; ++u) ASSERT_FALSE(is_valid(hinted.vertices.at(u, v))) << u << "," << v;
+  const double voxel_mm = 1000.0 * fused.volume.voxel_size().x();
+  int hole_hits = 0, hole_misses = 0;
+  for (int v = 16; v < h; ++v)
+    for (int u = 16; u < w; ++u) {
+      if (mm.at(u, v) != 0 || !is_valid(plain.vertices.at(u, v))) continue;
+      if (!is_valid(hinted.vertices.at(u, v))) {
+        ++hole_misses;
+        continue;
+      }
+      EXPECT_LT(1000.0 * (plain.vertices.at(u, v) - hinted.vertices.at(u, v)).norm(), 0.5 * voxel_mm) << u << "," << v;
+      ++hole_hits;
+    }
+  EXPECT_GT(hole_hits, 2 * holes);
+  // A ray whose window starts elsewhere samples elsewhere, which can miss a crossing at the edge
+  // of the observed surface, where the corner cells' weights decide (as for the tile bound).
+  EXPECT_LE(hole_misses, hole_hits / 100) << hole_hits << " hits";
 }
 
 TEST(FixedRaycast, TheTileDepthBoundMovesHitsOnlyWithinTheMarchsStep) {
@@ -410,11 +463,12 @@ TEST_P(FixedRaycastPath, MatchesScalarOnSaturationValues) {
             static_cast<int>(maps.scalar.vertices.size()) / 2);
 }
 
-TEST_P(FixedRaycastPath, MatchesScalarWithHintsFallbacksAndUnobservedCorners) {
+TEST_P(FixedRaycastPath, MatchesScalarWithHintsHolesAndUnobservedCorners) {
   // Views fused by tsdf_integrate_q15, raycast with the view's depth as the hint, as the
   // pipeline does; a quarter of the hint pixels are moved well in front of the surface, so those
-  // rays fall back; the weights of scattered voxels are zeroed after integration, so samples meet
-  // unobserved corners inside the band. The same pixels, vertices, normals and counts.
+  // rays miss, some have no depth (their tile's window) and one 8x8 tile none at all; the
+  // weights of scattered voxels are zeroed after integration, so samples meet unobserved corners
+  // inside the band. The same pixels, vertices, normals and counts.
   const SimdPath path = GetParam();
   if (!simd_path_available(path)) GTEST_SKIP() << to_string(path) << " is not available on this CPU or build";
   const CornerModel model(96);
@@ -433,17 +487,22 @@ TEST_P(FixedRaycastPath, MatchesScalarWithHintsFallbacksAndUnobservedCorners) {
   for (std::size_t i = 0; i < volume.voxel_count(); ++i)
     if (rng.below(64) == 0) volume.weight_data()[i] = 0;
   bricks.rebuild(volume);
-  for (std::size_t i = 0; i < mm.size(); ++i)
+  for (std::size_t i = 0; i < mm.size(); ++i) {
     if (mm.data()[i] != 0 && i % 4 == 0) mm.data()[i] = static_cast<std::uint16_t>(0.6f * mm.data()[i]);
+    if (i % 7 == 1) mm.data()[i] = 0;
+  }
+  for (int v = 16; v < 24; ++v)
+    for (int u = 8; u < 16; ++u) mm.at(u, v) = 0;
   const RayDepthHint hint{mm.view(), 0.001f};
   const PathPair maps = raycast_scalar_and(path, volume, bricks, model.K, model.T_volume_from_cam(2), &hint);
   EXPECT_GT(identical_hits(maps.scalar, maps.simd, "hinted, unobserved corners"),
             static_cast<int>(maps.scalar.vertices.size()) / 4);
   const RaycastQ15Stats& want = maps.scalar_stats;
   const RaycastQ15Stats& got = maps.simd_stats;
-  EXPECT_GT(want.fallbacks, want.hinted / 8);
+  EXPECT_GT(want.hinted, static_cast<int>(maps.scalar.vertices.size()) / 2);
+  EXPECT_GE(want.no_depth_in_tile, 64);
   EXPECT_EQ(got.hinted, want.hinted);
-  EXPECT_EQ(got.fallbacks, want.fallbacks);
+  EXPECT_EQ(got.no_depth_in_tile, want.no_depth_in_tile);
   EXPECT_EQ(got.bounded_out, want.bounded_out);
 }
 

@@ -70,7 +70,6 @@ inline __attribute__((always_inline)) void load_lane(Lanes& s, int i, const Marc
 // Every pixel's ray, raycast_q15_detail::kLanes at a time (raycast_q15_lanes.hpp); rays sets
 // them up and writes their pixels.
 inline void march_lanes(const LaneVolume& vol, const LaneConstants& k, int width, int height, Rays& rays) {
-  int& fallbacks = rays.stats().fallbacks;
   constexpr int kLanes = raycast_q15_detail::kLanes;
   // Two independent groups of lanes, stepped in turn: a step waits on its own gathers, and the
   // other group's step overlaps that wait (one group alone was 35% slower than the scalar
@@ -99,20 +98,12 @@ inline void march_lanes(const LaneVolume& vol, const LaneConstants& k, int width
       rays.finish(ray);
     }
   };
-  // Lanes of group g whose ray ended: a hinted window without a surface is marched again over
-  // the whole interval, from scratch; any other ray is finished and the lane takes the next one.
+  // Lanes of a group whose ray ended: the ray is finished and the lane takes the next one.
   const auto retire = [&](Lanes& lanes, March* group) {
 #pragma GCC unroll 4
     for (int i = 0; i < kLanes; ++i) {
       if (!(lanes.hit[i] | lanes.miss[i])) continue;
       March& m = group[i];
-      if (lanes.miss[i] && m.hinted) {
-        m.hinted = false;
-        ++fallbacks;
-        restart(m, m.t_full_min, m.t_full_max);
-        load_lane(lanes, i, m);
-        continue;
-      }
       m.state = lanes.hit[i] ? March::kHit : March::kMiss;
       m.t_hit = lanes.t_hit[i];
       rays.finish(m);
@@ -181,11 +172,6 @@ RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, c
           advance<true>(vol, mp, lanes[i]);
         else
           advance<false>(vol, mp, lanes[i]);
-        if (lanes[i].state == March::kMiss && lanes[i].hinted) {  // no surface in the window
-          lanes[i].hinted = false;
-          ++stats.fallbacks;
-          restart(lanes[i], lanes[i].t_full_min, lanes[i].t_full_max);
-        }
         running = running || lanes[i].state == March::kRunning;
       }
     }

@@ -46,8 +46,6 @@ struct March {
   Eigen::Vector3f dir;
   int u = 0, v = 0;
   float t = 0, t_max = 0, t_previous = 0, t_hit = 0;
-  float t_full_min = 0, t_full_max = 0;  // the whole interval, for a hinted window that misses
-  bool hinted = false;                   // marching the depth hint's window, not the whole interval
   int previous = 0;
   bool have_previous = false;
   bool previous_checked = false;  // negative samples are checked when taken, positive ones when needed

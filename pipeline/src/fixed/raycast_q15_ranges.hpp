@@ -6,6 +6,8 @@
 // such box is projected into the image: the tiles under it take its camera-depth range. A ray
 // then marches only the depths its tile holds, and a ray whose tile holds none misses at once.
 // Fixed capacity (no allocation): tiles grow (8, 16, ... px) until the image fits.
+// TileHintRanges: likewise per tile, the range of the depth hint's non-zero values, the window
+// of a pixel without depth of its own.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -19,6 +21,9 @@
 #include "pipeline/volume.hpp"
 
 namespace sf::pipe::raycast_q15_detail {
+
+// Tiles of 2^shift pixels across `pixels`.
+inline int tiles_for(int pixels, int shift) { return (pixels + (1 << shift) - 1) >> shift; }
 
 class TileDepthRanges {
  public:
@@ -73,7 +78,6 @@ class TileDepthRanges {
 
  private:
   static constexpr float kEmptyLo = 1e30f, kEmptyHi = -1e30f;
-  static int tiles_for(int pixels, int shift) { return (pixels + (1 << shift) - 1) >> shift; }
 
   // A box with corner c and edges e[0..2] (camera frame): its depth range on the tiles it covers.
   void add_box(const Eigen::Vector3f& c, const Eigen::Vector3f e[3], const Intrinsics& K, float near_m, float far_m) {
@@ -117,6 +121,46 @@ class TileDepthRanges {
 
   std::array<float, kMaxTiles> lo_{}, hi_{};
   int shift_ = 3, tw_ = 0, th_ = 0;
+};
+
+class TileHintRanges {
+ public:
+  static constexpr int kMaxTiles = TileDepthRanges::kMaxTiles;
+
+  void build(const std::uint16_t* depth, std::size_t stride, int width, int height) {
+    shift_ = 3;
+    while (tiles_for(width, shift_) * tiles_for(height, shift_) > kMaxTiles) ++shift_;
+    tw_ = tiles_for(width, shift_);
+    // Unsigned wrap-around: d - 1 takes 0 (no depth) to the largest value, so one min skips it.
+    std::fill(lo_minus_one_.begin(), lo_minus_one_.begin() + tw_ * tiles_for(height, shift_), std::uint16_t{0xffff});
+    std::fill(hi_.begin(), hi_.begin() + tw_ * tiles_for(height, shift_), std::uint16_t{0});
+    const int tile = 1 << shift_;
+    for (int v = 0; v < height; ++v) {
+      const std::uint16_t* row = depth + static_cast<std::size_t>(v) * stride;
+      const std::size_t first = static_cast<std::size_t>((v >> shift_) * tw_);
+      for (int u0 = 0, t = 0; u0 < width; u0 += tile, ++t) {
+        std::uint16_t lo = lo_minus_one_[first + t], hi = hi_[first + t];
+        for (int u = u0; u < std::min(u0 + tile, width); ++u) {
+          lo = std::min(lo, static_cast<std::uint16_t>(row[u] - 1u));
+          hi = std::max(hi, row[u]);
+        }
+        lo_minus_one_[first + t] = lo;
+        hi_[first + t] = hi;
+      }
+    }
+  }
+
+  // The smallest and largest non-zero depth in pixel (u, v)'s tile; false when it has none.
+  bool range(int u, int v, std::uint16_t& lo, std::uint16_t& hi) const {
+    const std::size_t i = static_cast<std::size_t>((v >> shift_) * tw_ + (u >> shift_));
+    hi = hi_[i];
+    lo = static_cast<std::uint16_t>(lo_minus_one_[i] + 1u);
+    return hi != 0;
+  }
+
+ private:
+  std::array<std::uint16_t, kMaxTiles> lo_minus_one_{}, hi_{};
+  int shift_ = 3, tw_ = 0;
 };
 
 }  // namespace sf::pipe::raycast_q15_detail

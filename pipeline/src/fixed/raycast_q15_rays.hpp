@@ -66,9 +66,8 @@ struct RaySetUp {
   using F = typename Math::F;
   using M = typename Math::M;
   F dir[3], dg[3], inv_dg[3];
-  F t_min, t_max;  // the whole interval
-  F t0, t1;        // the interval to march first: the hint window where there is one
-  M marched;       // inside the box and the depth range
+  F t0, t1;        // the interval to march: the hint window where there is a hint
+  M marched;       // inside the box, the depth range and the window, where there is one
   M hinted;
 };
 
@@ -97,6 +96,7 @@ class Rays {
       hint_ = hint->depth.data;
       hint_stride_ = static_cast<std::size_t>(hint->depth.stride);
       metres_per_unit_ = hint->metres_per_unit;
+      hint_ranges_.build(hint_, hint_stride_, out.width(), out.height());
     }
     if (bound_by_bricks) ranges_.build(volume, bricks, K, R_, origin_, near_m, far_m);
   }
@@ -115,8 +115,20 @@ class Rays {
       ++stats_.bounded_out;
       return;
     }
-    const float units = hint_ != nullptr ? hint_[static_cast<std::size_t>(v) * hint_stride_ + u] : 0.0f;
-    const RaySetUp<ScalarMath> r = set_up<ScalarMath>(static_cast<float>(u), row_direction(v), lo, hi, units);
+    float near_units = 0.0f, far_units = 0.0f;
+    if (hint_ != nullptr) {
+      std::uint16_t tile_near = 0, tile_far = 0;
+      const bool tile_has_depth = hint_ranges_.range(u, v, tile_near, tile_far);
+      const std::uint16_t units = hint_[static_cast<std::size_t>(v) * hint_stride_ + u];
+      if (units == 0 && !tile_has_depth) {
+        ++stats_.no_depth_in_tile;
+        return;
+      }
+      near_units = units != 0 ? units : tile_near;
+      far_units = units != 0 ? units : tile_far;
+    }
+    const RaySetUp<ScalarMath> r =
+        set_up<ScalarMath>(static_cast<float>(u), row_direction(v), lo, hi, near_units, far_units);
     if (r.marched) write(r, 0, m);
   }
 
@@ -134,13 +146,21 @@ class Rays {
       stats_.bounded_out += count;
       return;
     }
-    LaneF u, units{};
+    LaneF u, near_units{}, far_units{};
+    std::uint16_t tile_near = 0, tile_far = 0;
+    if (hint_ != nullptr && !hint_ranges_.range(u0, v, tile_near, tile_far)) {
+      stats_.no_depth_in_tile += count;  // nor has any of these pixels
+      return;
+    }
     for (int i = 0; i < kLanes; ++i) {
       const int column = u0 + std::min(i, count - 1);
       u[i] = static_cast<float>(column);
-      if (hint_ != nullptr) units[i] = hint_[static_cast<std::size_t>(v) * hint_stride_ + column];
+      if (hint_ == nullptr) continue;
+      const std::uint16_t units = hint_[static_cast<std::size_t>(v) * hint_stride_ + column];
+      near_units[i] = units != 0 ? units : tile_near;
+      far_units[i] = units != 0 ? units : tile_far;
     }
-    const RaySetUp<LaneMath> r = set_up<LaneMath>(u, row_direction(v), lo, hi, units);
+    const RaySetUp<LaneMath> r = set_up<LaneMath>(u, row_direction(v), lo, hi, near_units, far_units);
     for (int i = 0; i < count; ++i)
       if (r.marched[i]) write(r, i, m[i]);
   }
@@ -161,9 +181,10 @@ class Rays {
 
   // The ray through column(s) u of the row whose ray has y = ray_y: direction, interval clipped
   // to the tile's depth range [lo, hi] and the box, slopes in grid units, and the hint window
-  // of a depth of `units` hint units (0: none).
+  // from a depth of near_units to one of far_units, in hint units (0: no window).
   template <class Math>
-  RaySetUp<Math> set_up(typename Math::F u, float ray_y, float lo, float hi, typename Math::F units) const {
+  RaySetUp<Math> set_up(typename Math::F u, float ray_y, float lo, float hi, typename Math::F near_units,
+                        typename Math::F far_units) const {
     using F = typename Math::F;
     constexpr float kTinySlope = 1e-20f;
     RaySetUp<Math> r;
@@ -194,13 +215,13 @@ class Rays {
       r.inv_dg[axis] = 1.0f / r.dg[axis];
     }
     r.marched = inside & (t_min < t_max);
-    r.t_min = t_min;
-    r.t_max = t_max;
-    const F depth_m = units * metres_per_unit_;
-    const F noise = window_noise(depth_m);
-    const F window_lo = max_of<Math>(t_min, (depth_m - (front_ + noise)) * ray_length_per_depth);
-    const F window_hi = min_of<Math>(t_max, (depth_m + (back_ + noise)) * ray_length_per_depth);
-    r.hinted = r.marched & (units != 0.0f) & (window_lo < window_hi);
+    const F near_m = near_units * metres_per_unit_, far_m = far_units * metres_per_unit_;
+    const F window_lo = max_of<Math>(t_min, (near_m - (front_ + window_noise(near_m))) * ray_length_per_depth);
+    const F window_hi = min_of<Math>(t_max, (far_m + (back_ + window_noise(far_m))) * ray_length_per_depth);
+    // With a window, a ray marches only the window: none left inside the interval, no march.
+    const typename Math::M window = far_units != 0.0f, window_empty = Math::and_not(window, window_lo < window_hi);
+    r.marched = Math::and_not(r.marched, window_empty);
+    r.hinted = r.marched & window;
     r.t0 = Math::select(r.hinted, window_lo, t_min);
     r.t1 = Math::select(r.hinted, window_hi, t_max);
     return r;
@@ -221,10 +242,7 @@ class Rays {
     m.ray.g0 = g0_;
     m.ray.dg = Eigen::Vector3f(lane(r.dg[0]), lane(r.dg[1]), lane(r.dg[2]));
     m.ray.inv_dg = Eigen::Vector3f(lane(r.inv_dg[0]), lane(r.inv_dg[1]), lane(r.inv_dg[2]));
-    m.t_full_min = lane(r.t_min);
-    m.t_full_max = lane(r.t_max);
-    m.hinted = lane(r.hinted) != 0;
-    stats_.hinted += m.hinted ? 1 : 0;
+    stats_.hinted += lane(r.hinted) != 0 ? 1 : 0;
     restart(m, lane(r.t0), lane(r.t1));
   }
 
@@ -252,6 +270,7 @@ class Rays {
   std::size_t hint_stride_ = 0;
   float metres_per_unit_ = 0.0f;
   TileDepthRanges ranges_;
+  TileHintRanges hint_ranges_;
   RaycastQ15Stats stats_;
 };
 

@@ -13,26 +13,35 @@
 // fractions (integer lerps). The eight weights of a cell are looked at only where it matters
 // (a sample <= 0, and the sample before a crossing): a positive sample over an unobserved
 // corner is stepped past like an observed one, with a step no longer than raycast()'s.
-// With a depth hint (the frame just integrated, at this pose and resolution), a ray whose pixel
-// has a depth d first marches only the window from d - (truncation / 4 + a voxel + 0.006 d^2)
-// to d + (truncation + 2 voxels + 0.006 d^2) of its interval: the fused surface sits within the
+// With a depth hint (the frame just integrated, at this pose and resolution), the raycast
+// predicts the model near what the frame saw, and only there. A ray whose pixel has a depth d
+// marches only the window from d - (truncation / 4 + a voxel + 0.006 d^2) to
+// d + (truncation + 2 voxels + 0.006 d^2) of its interval: the fused surface sits within the
 // sensor noise of the measured one, and the window holds a positive sample before it and the
-// band behind it (raycast_q15.cpp, window_front). If no hit is found there, the ray is marched again over its whole interval, from
-// scratch, so a hint can only change a ray whose window holds a surface: a nearer surface in
-// front of the window would be missed, which needs the live frame to see through the model
-// there by more than the margin (a moved object). Pixels without depth march the whole interval.
-// Measured (BM_RaycastQ15, avx2, same run): 8 m room 20.3 -> 16.5 ms, 1.5 m object 21.6 -> 16.5 ms;
-// in the room 13% of the rays fall back, nearly all of them finding no surface at all. A window
-// twice the truncation in front took 14% more samples for the same fallbacks; skip flags per
-// 4^3 octant of a brick (tried) gave nothing measurable once rays start near the surface.
+// band behind it (raycast_q15_march.hpp, window_front_base). A pixel without depth marches the
+// window from the smallest to the largest depth of its tile (TileHintRanges, 8x8 pixels at
+// 320x240), and is not marched when its tile has no depth at all (RaycastQ15Stats::
+// no_depth_in_tile). A window without a surface is a miss. A model surface outside the window
+// lies more than about 5 cm in front of the live depth or 14 cm behind it (plus the noise term):
+// the next frame's ICP (10 cm distance threshold) could pair the first rarely and the second
+// never, and the preview shows the model where the frame sees it. Until 2026-12 such rays
+// marched their whole interval: on the fr1/rpy clip (frames 0-11, scalar march) they were 41% of
+// the rays, took 81% of the samples, and 77% of them found no surface at all. Measured: NEON
+// raycast 102.0 -> 55.7 M instructions a frame (the clip, frames 2-11); fr1/rpy (360 frames,
+// avx2, alternating runs) raycast median 12.2 -> 6.4 ms, ATE 0.02482 -> 0.02504 m, every frame
+// tracked. Not marching pixels without depth at all gave 0.02483 m and 5.7 ms, but loses the
+// model in every hole of the frame.
+// A window twice the truncation in front took 14% more samples; skip flags per 4^3 octant of a
+// brick (tried) gave nothing measurable once rays start near the surface.
 // Tile depth bound: before marching, every brick that can hold a hit (not skippable) is
 // projected into the image, and each 8x8-pixel tile keeps the camera-depth range of the bricks
 // over it (raycast_q15_ranges.hpp). A ray marches only its tile's range, plus a voxel, and a ray
 // whose tile has none is a miss at once (RaycastQ15Stats::bounded_out). Exact but for sample
-// placement: a hit and its positive partner sample always lie in such a brick. It shortens the
-// rays that find no surface most (pixels without depth, hint fallbacks). Counted exactly
-// (x86-64 build under qemu-x86_64 with ../shared/tools/qemu-insn), the fr1/rpy clip's raycast
-// went from 214-228 to 187-207 M instructions a frame; BM_RaycastQ15Hinted is 5-20% faster.
+// placement: a hit and its positive partner sample always lie in such a brick. It shortened the
+// rays that find no surface most (then: pixels without depth, hint windows marched again).
+// Counted exactly (x86-64 build under qemu-x86_64 with ../shared/tools/qemu-insn), the fr1/rpy
+// clip's raycast went from 214-228 to 187-207 M instructions a frame; BM_RaycastQ15Hinted is
+// 5-20% faster.
 // Normals: central differences of the interpolated field one voxel either side, falling back
 // to the gradient inside the hit's cell, as tsdf_gradient does. The 24 weights around the cell
 // are checked four at a time (a zero-byte test on words); the SIMD paths form the 20 row lerps
@@ -93,9 +102,9 @@ struct RayDepthHint {
 };
 
 struct RaycastQ15Stats {
-  int hinted = 0;       // rays that marched a hinted window first
-  int fallbacks = 0;    // of those, rays marched again over their whole interval
-  int bounded_out = 0;  // rays not marched: no brick that can hold a hit lies in their tile
+  int hinted = 0;            // rays that marched only a hint window
+  int no_depth_in_tile = 0;  // rays not marched: the hint has no depth in their tile
+  int bounded_out = 0;       // rays not marched: no brick that can hold a hit lies in their tile
 };
 
 // out: init()ed at the resolution of K. hint: optional (nullptr, or one of another size, is
