@@ -51,16 +51,25 @@ class TileOrder {
 };
 
 #if defined(__ARM_NEON)
-// Lane i of s takes ray m's interval and direction, with no previous sample (restart()'s).
-inline __attribute__((always_inline)) void load_lane(Lanes& s, int i, const March& m) {
-  s.t[i] = m.t;
-  s.t_max[i] = m.t_max;
-  s.dgx[i] = m.ray.dg.x();
-  s.dgy[i] = m.ray.dg.y();
-  s.dgz[i] = m.ray.dg.z();
-  s.inv_x[i] = m.ray.inv_dg.x();
-  s.inv_y[i] = m.ray.inv_dg.y();
-  s.inv_z[i] = m.ray.inv_dg.z();
+using raycast_q15_detail::LaneMath;
+using raycast_q15_detail::RaySetUp;
+
+// Lane i of s takes lane j of the set-up r, pixel (u, v), with no previous sample (restart()'s).
+inline __attribute__((always_inline)) void load_lane(Lanes& s, int i, const RaySetUp<LaneMath>& r, int j, int u,
+                                                     int v) {
+  s.t[i] = r.t0[j];
+  s.t_max[i] = r.t1[j];
+  s.dgx[i] = r.dg[0][j];
+  s.dgy[i] = r.dg[1][j];
+  s.dgz[i] = r.dg[2][j];
+  s.inv_x[i] = r.inv_dg[0][j];
+  s.inv_y[i] = r.inv_dg[1][j];
+  s.inv_z[i] = r.inv_dg[2][j];
+  s.dirx[i] = r.dir[0][j];
+  s.diry[i] = r.dir[1][j];
+  s.dirz[i] = r.dir[2][j];
+  s.u[i] = u;
+  s.v[i] = v;
   s.previous[i] = 0;
   s.have_previous[i] = 0;
   s.previous_checked[i] = 0;
@@ -76,52 +85,53 @@ inline void march_lanes(const LaneVolume& vol, const LaneConstants& k, int width
   // interleaved march on x86).
   constexpr int kGroups = 2;
   TileOrder order(width, height);
-  March lane_rays[kGroups][kLanes];
   Lanes s[kGroups] = {};
-  // Rays are set up a group of pixels at a time (Rays::start_lanes) and handed out one by one.
-  March pending[TileOrder::kGroup];
-  int pending_count = 0, pending_next = 0;
-  // The next ray that needs marching, into m; false when the pixels are used up.
-  const auto refill = [&](March& m) {
+  // Rays are set up a group of pixels at a time (Rays::set_up_group) and handed out to lanes one
+  // by one, straight from the set-up's vectors.
+  RaySetUp<LaneMath> pending;
+  int pending_u0 = 0, pending_v = 0, pending_count = 0, pending_next = 0;
+  // Lane i of `lanes` takes the next ray that needs marching; false when the pixels are used up.
+  const auto refill = [&](Lanes& lanes, int i) {
     for (;;) {
       if (pending_next == pending_count) {
-        int u0 = 0, v = 0;
-        if (!order.next(u0, v, pending_count)) return false;
+        if (!order.next(pending_u0, pending_v, pending_count)) return false;
         pending_next = 0;
-        rays.start_lanes(u0, v, pending_count, pending);
+        if (!rays.set_up_group(pending_u0, pending_v, pending_count, pending)) {
+          for (int j = 0; j < pending_count; ++j) rays.finish_miss(pending_u0 + j, pending_v);
+          pending_next = pending_count;
+          continue;
+        }
       }
-      const March& ray = pending[pending_next++];
-      if (ray.state == March::kRunning) {
-        m = ray;
+      const int j = pending_next++;
+      if (pending.marched[j]) {
+        load_lane(lanes, i, pending, j, pending_u0 + j, pending_v);
         return true;
       }
-      rays.finish(ray);
+      rays.finish_miss(pending_u0 + j, pending_v);
     }
   };
-  // Lanes of a group whose ray ended: the ray is finished and the lane takes the next one.
-  const auto retire = [&](Lanes& lanes, March* group) {
+  // Lanes of a group whose ray ended: the pixel is written and the lane takes the next ray.
+  const auto retire = [&](Lanes& lanes) {
 #pragma GCC unroll 4
     for (int i = 0; i < kLanes; ++i) {
       if (!(lanes.hit[i] | lanes.miss[i])) continue;
-      March& m = group[i];
-      m.state = lanes.hit[i] ? March::kHit : March::kMiss;
-      m.t_hit = lanes.t_hit[i];
-      rays.finish(m);
+      rays.finish(lanes.u[i], lanes.v[i], lanes.hit[i] != 0, lanes.t_hit[i],
+                  Eigen::Vector3f(lanes.dgx[i], lanes.dgy[i], lanes.dgz[i]),
+                  Eigen::Vector3f(lanes.dirx[i], lanes.diry[i], lanes.dirz[i]));
       lanes.running[i] = 0;
-      if (refill(m)) load_lane(lanes, i, m);
+      refill(lanes, i);
     }
   };
   for (int g = 0; g < kGroups; ++g)
 #pragma GCC unroll 4
-    for (int i = 0; i < kLanes; ++i)
-      if (refill(lane_rays[g][i])) load_lane(s[g], i, lane_rays[g][i]);
+    for (int i = 0; i < kLanes; ++i) refill(s[g], i);
   for (;;) {
     raycast_q15_detail::LaneI running{};
     for (int g = 0; g < kGroups; ++g) running |= s[g].running;
     if (!raycast_q15_detail::any(running)) break;
     for (int g = 0; g < kGroups; ++g) raycast_q15_detail::step_lanes(vol, k, s[g]);
     for (int g = 0; g < kGroups; ++g)
-      if (raycast_q15_detail::any(s[g].hit | s[g].miss)) retire(s[g], lane_rays[g]);
+      if (raycast_q15_detail::any(s[g].hit | s[g].miss)) retire(s[g]);
   }
 }
 
@@ -157,10 +167,12 @@ RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, c
   const bool vector = path != SimdPath::scalar && Volume::has_vector_sample();
   TileOrder order(out.width(), out.height());
   March lanes[TileOrder::kGroup];
+  March* const lane_slots[TileOrder::kGroup] = {&lanes[0], &lanes[1], &lanes[2], &lanes[3]};
+  static_assert(TileOrder::kGroup == 4);
   int u0 = 0, v = 0, count = 0;
   while (order.next(u0, v, count)) {
     if (vector)
-      rays.start_lanes(u0, v, count, lanes);
+      rays.start_lanes(u0, v, count, lane_slots);
     else
       for (int i = 0; i < count; ++i) rays.start(u0 + i, v, lanes[i]);
     bool running = true;

@@ -107,6 +107,9 @@ struct Lanes {
   LaneI previous, previous_base;
   LaneI have_previous, previous_checked, running;
   LaneI hit, miss;  // set by step_lanes() for the lanes whose ray ended
+  // Cold: each lane's pixel and direction, for writing it when its ray ends.
+  LaneI u, v;
+  LaneF dirx, diry, dirz;
 };
 
 struct LaneConstants {

@@ -129,28 +129,40 @@ class Rays {
     }
     const RaySetUp<ScalarMath> r =
         set_up<ScalarMath>(static_cast<float>(u), row_direction(v), lo, hi, near_units, far_units);
-    if (r.marched) write(r, 0, m);
+    if (!r.marched) return;
+    stats_.hinted += r.hinted ? 1 : 0;
+    write(r, 0, m);
   }
 
   // start() for the pixels (u0 + i, v), i < count <= kLanes, of one tile row, at once: the same
-  // set-up in vector lanes (the tiles of TileDepthRanges are at least 8 pixels wide, so u0 a
-  // multiple of kLanes keeps them in one tile).
-  void start_lanes(int u0, int v, int count, March* m) {
+  // set-up in vector lanes (set_up_group).
+  void start_lanes(int u0, int v, int count, March* const* m) {
     for (int i = 0; i < count; ++i) {
-      m[i].u = u0 + i;
-      m[i].v = v;
-      m[i].state = March::kMiss;
+      m[i]->u = u0 + i;
+      m[i]->v = v;
+      m[i]->state = March::kMiss;
     }
+    RaySetUp<LaneMath> r;
+    if (!set_up_group(u0, v, count, r)) return;
+    for (int i = 0; i < count; ++i)
+      if (r.marched[i]) write(r, i, *m[i]);
+  }
+
+  // The set-up of the pixels (u0 + i, v), i < count <= kLanes, of one tile row, in vector lanes
+  // (the tiles of TileDepthRanges and TileHintRanges are at least 8 pixels wide, so u0 a
+  // multiple of kLanes keeps them in one tile); false, and counted, when none of them can hit.
+  // Lane i's ray is to be marched where r.marched[i]; its pixel is the caller's to write.
+  bool set_up_group(int u0, int v, int count, RaySetUp<LaneMath>& r) {
     float lo = 0.0f, hi = 0.0f;
     if (bound_by_bricks_ && !ranges_.range(u0, v, lo, hi)) {
       stats_.bounded_out += count;
-      return;
+      return false;
     }
     LaneF u, near_units{}, far_units{};
     std::uint16_t tile_near = 0, tile_far = 0;
     if (hint_ != nullptr && !hint_ranges_.range(u0, v, tile_near, tile_far)) {
       stats_.no_depth_in_tile += count;  // nor has any of these pixels
-      return;
+      return false;
     }
     for (int i = 0; i < kLanes; ++i) {
       const int column = u0 + std::min(i, count - 1);
@@ -160,19 +172,21 @@ class Rays {
       near_units[i] = units != 0 ? units : tile_near;
       far_units[i] = units != 0 ? units : tile_far;
     }
-    const RaySetUp<LaneMath> r = set_up<LaneMath>(u, row_direction(v), lo, hi, near_units, far_units);
-    for (int i = 0; i < count; ++i)
-      if (r.marched[i]) write(r, i, m[i]);
+    r = set_up<LaneMath>(u, row_direction(v), lo, hi, near_units, far_units);
+    for (int i = 0; i < count; ++i) stats_.hinted += r.hinted[i] != 0 ? 1 : 0;
+    return true;
   }
 
   // Writes m's pixel: its vertex and normal where it hit, invalid otherwise.
-  void finish(const March& m) {
-    Eigen::Vector3f& vertex = out_.vertices.at(m.u, m.v);
-    Eigen::Vector3f& normal = out_.normals.at(m.u, m.v);
-    if (m.state != March::kHit || !finish_hit(m, vertex, normal)) {
-      vertex = invalid_point();
-      normal = invalid_point();
-    }
+  void finish(const March& m) { finish(m.u, m.v, m.state == March::kHit, m.t_hit, m.ray.dg, m.dir); }
+  // The same for the ray of pixel (u, v) with slopes dg and direction dir that hit at t_hit.
+  void finish(int u, int v, bool hit, float t_hit, const Eigen::Vector3f& dg, const Eigen::Vector3f& dir) {
+    if (!hit || !finish_hit(t_hit, dg, dir, out_.vertices.at(u, v), out_.normals.at(u, v))) finish_miss(u, v);
+  }
+  // Pixel (u, v) invalid.
+  void finish_miss(int u, int v) {
+    out_.vertices.at(u, v) = invalid_point();
+    out_.normals.at(u, v) = invalid_point();
   }
 
  private:
@@ -242,18 +256,18 @@ class Rays {
     m.ray.g0 = g0_;
     m.ray.dg = Eigen::Vector3f(lane(r.dg[0]), lane(r.dg[1]), lane(r.dg[2]));
     m.ray.inv_dg = Eigen::Vector3f(lane(r.inv_dg[0]), lane(r.inv_dg[1]), lane(r.inv_dg[2]));
-    stats_.hinted += lane(r.hinted) != 0 ? 1 : 0;
     restart(m, lane(r.t0), lane(r.t1));
   }
 
-  bool finish_hit(const March& m, Eigen::Vector3f& vertex, Eigen::Vector3f& normal) const {
+  bool finish_hit(float t_hit, const Eigen::Vector3f& dg, const Eigen::Vector3f& dir, Eigen::Vector3f& vertex,
+                  Eigen::Vector3f& normal) const {
     Eigen::Vector3f gradient;
-    const Eigen::Vector3f g = m.ray.g0 + m.t_hit * m.ray.dg;
+    const Eigen::Vector3f g = g0_ + t_hit * dg;
     if (!(vector_gradient_ ? vol_.gradient<true>(g, gradient) : vol_.gradient<false>(g, gradient))) return false;
     gradient = gradient.cwiseProduct(inv_h_);  // per metre: only the direction matters
     const float length = gradient.norm();
     if (!(length > 0.0f)) return false;
-    vertex = origin_ + m.t_hit * m.dir;
+    vertex = origin_ + t_hit * dir;
     normal = gradient / length;
     return true;
   }
