@@ -81,23 +81,56 @@ TEST(FixedVertexMap, IsTheFloatVertexMapWithinAFewUlps) {
 }
 
 TEST(FixedNormalMap, EverySimdPathEqualsScalarAroundTheVectorWidth) {
-  // Interior widths (w - 2) around the 4-wide SSE4.1 and NEON steps.
-  for (const int w : {1, 2, 3, 5, 6, 7, 9, 10, 11, 21}) {
-    const Intrinsics K = testing::test_intrinsics(w, 6);
-    const Image<std::uint16_t> depth = scene_depth_q(K, static_cast<unsigned>(w) + 100);
-    VertexLut lut;
-    lut.init(K);
-    Image<Eigen::Vector3f> vertices(w, 6), scalar(w, 6), simd(w, 6);
-    compute_vertex_map_u16(depth.view(), kFilteredMetresPerUnit, lut, vertices.view(), SimdPath::scalar);
-    compute_normal_map_fast(std::as_const(vertices).view(), scalar.view(), SimdPath::scalar);
-    for (const SimdPath path : kSimdPaths) {
-      if (!simd_path_available(path)) continue;
-      simd.fill(Eigen::Vector3f::Constant(7.0f));
-      compute_normal_map_fast(std::as_const(vertices).view(), simd.view(), path);
-      for (std::size_t i = 0; i < scalar.size(); ++i)
-        ASSERT_TRUE(same_bits(simd.data()[i], scalar.data()[i])) << to_string(path) << " w " << w << " " << i;
+  // Interior widths (w - 2 spacing) around the 4-wide SSE4.1 and NEON steps, for neighbours 1
+  // (the live maps), 2 (raycast_q15's) and 3 pixels away.
+  for (const int spacing : {1, 2, 3})
+    for (const int interior : {-1, 0, 1, 3, 4, 5, 7, 8, 9, 19}) {
+      const int w = interior + 2 * spacing, h = 4 + 2 * spacing;
+      const Intrinsics K = testing::test_intrinsics(w, h);
+      const Image<std::uint16_t> depth = scene_depth_q(K, static_cast<unsigned>(w) + 100);
+      VertexLut lut;
+      lut.init(K);
+      Image<Eigen::Vector3f> vertices(w, h), scalar(w, h), simd(w, h);
+      compute_vertex_map_u16(depth.view(), kFilteredMetresPerUnit, lut, vertices.view(), SimdPath::scalar);
+      compute_normal_map_fast(std::as_const(vertices).view(), scalar.view(), SimdPath::scalar, spacing);
+      for (const SimdPath path : kSimdPaths) {
+        if (!simd_path_available(path)) continue;
+        simd.fill(Eigen::Vector3f::Constant(7.0f));
+        compute_normal_map_fast(std::as_const(vertices).view(), simd.view(), path, spacing);
+        for (std::size_t i = 0; i < scalar.size(); ++i)
+          ASSERT_TRUE(same_bits(simd.data()[i], scalar.data()[i]))
+              << to_string(path) << " spacing " << spacing << " w " << w << " " << i;
+      }
     }
-  }
+}
+
+TEST(FixedNormalMap, NeighboursSpacingPixelsAwayGiveTheirCrossProduct) {
+  const Intrinsics K = testing::test_intrinsics(40, 30);
+  const Image<std::uint16_t> depth = scene_depth_q(K, 5);
+  VertexLut lut;
+  lut.init(K);
+  Image<Eigen::Vector3f> vertices(K.width, K.height), normals(K.width, K.height);
+  compute_vertex_map_u16(depth.view(), kFilteredMetresPerUnit, lut, vertices.view(), SimdPath::scalar);
+  constexpr int kSpacing = 2;
+  compute_normal_map_fast(std::as_const(vertices).view(), normals.view(), SimdPath::scalar, kSpacing);
+  int checked = 0;
+  for (int v = 0; v < K.height; ++v)
+    for (int u = 0; u < K.width; ++u) {
+      const bool interior = u >= kSpacing && v >= kSpacing && u + kSpacing < K.width && v + kSpacing < K.height;
+      if (!interior) {
+        ASSERT_FALSE(is_valid(normals.at(u, v))) << u << "," << v;
+        continue;
+      }
+      const Eigen::Vector3f &l = vertices.at(u - kSpacing, v), &r = vertices.at(u + kSpacing, v);
+      const Eigen::Vector3f &t = vertices.at(u, v - kSpacing), &b = vertices.at(u, v + kSpacing);
+      if (!is_valid(vertices.at(u, v)) || !is_valid(l) || !is_valid(r) || !is_valid(t) || !is_valid(b)) {
+        ASSERT_FALSE(is_valid(normals.at(u, v))) << u << "," << v;
+        continue;
+      }
+      ASSERT_LT((normals.at(u, v) - (b - t).cross(r - l).normalized()).norm(), 1e-5f) << u << "," << v;
+      ++checked;
+    }
+  EXPECT_GT(checked, K.width * K.height / 2);
 }
 
 TEST(FixedNormalMap, IsTheFloatNormalMapWithTheSameValidity) {

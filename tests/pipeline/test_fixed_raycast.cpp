@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -24,45 +25,70 @@ using testing::kMinDepthM;
 struct Agreement {
   std::size_t both = 0, only_reference = 0, only_fixed = 0;
   std::vector<double> distance_mm, angle_deg;
+  std::vector<double> smooth_angle_deg;  // where the reference's normals bend by under 5 degrees
   double hit_share() const {
     const std::size_t any = both + only_reference + only_fixed;
     return any == 0 ? 1.0 : static_cast<double>(both) / static_cast<double>(any);
   }
 };
 
+// Whether pixel (u, v) and the four pixels two away from it hit in the reference: the hits the
+// fixed raycast keeps (its normals come from those four vertices); with `flat`, also their
+// normals within 5 degrees of (u, v)'s (a smooth surface, not a crease).
+bool neighbours_hit(const SurfaceMaps& reference, int u, int v, bool flat) {
+  constexpr int kSpacing = 2;
+  if (u < kSpacing || v < kSpacing || u + kSpacing >= reference.width() || v + kSpacing >= reference.height())
+    return false;
+  const Eigen::Vector3f& n = reference.normals.at(u, v);
+  if (!is_valid(n)) return false;
+  for (const auto& [du, dv] : {std::pair{-kSpacing, 0}, std::pair{kSpacing, 0}, std::pair{0, -kSpacing},
+                               std::pair{0, kSpacing}}) {
+    const Eigen::Vector3f& m = reference.normals.at(u + du, v + dv);
+    if (!is_valid(m) || (flat && n.dot(m) < std::cos(5.0f * static_cast<float>(M_PI) / 180.0f))) return false;
+  }
+  return true;
+}
+
 void compare(const SurfaceMaps& reference, const SurfaceMaps& fixed, Agreement& a) {
   for (int v = 0; v < reference.height(); ++v)
     for (int u = 0; u < reference.width(); ++u) {
-      const bool r = is_valid(reference.vertices.at(u, v)), f = is_valid(fixed.vertices.at(u, v));
+      // r: the reference hits; kept: it does so where the fixed raycast can keep a hit.
+      const bool r = is_valid(reference.vertices.at(u, v)), kept = neighbours_hit(reference, u, v, false);
+      const bool f = is_valid(fixed.vertices.at(u, v));
       ASSERT_EQ(f, is_valid(fixed.normals.at(u, v)));
       if (r && f) {
         ++a.both;
         a.distance_mm.push_back(1000.0 * (reference.vertices.at(u, v) - fixed.vertices.at(u, v)).norm());
         const double c = std::clamp(static_cast<double>(reference.normals.at(u, v).dot(fixed.normals.at(u, v))), -1.0, 1.0);
         a.angle_deg.push_back(std::acos(c) * 180.0 / M_PI);
+        if (neighbours_hit(reference, u, v, true)) a.smooth_angle_deg.push_back(a.angle_deg.back());
         EXPECT_NEAR(fixed.normals.at(u, v).norm(), 1.0f, 1e-5f);
-      } else if (r) {
+      } else if (kept) {
         ++a.only_reference;
-      } else if (f) {
+      } else if (f && !r) {
         ++a.only_fixed;
       }
     }
 }
 
-// Gates, from what the kernel promises: hits in both for 99 % of the pixels either hits; the
-// median vertex within 1 mm and the 99th percentile within half a voxel (a sample after a skip
-// sits elsewhere along the ray; the linear refinement then lands within a fraction of a voxel);
-// normals within 2 degrees at the median and 10 at the 99th percentile (raw central differences
-// against float ones, and the hit moved along the ray).
+// Gates, from what the kernel promises: hits in both for 99 % of the pixels either hits (the
+// reference's counted where it also hits two pixels away on all four sides, as the fixed
+// raycast needs to keep a hit); the median vertex within 1 mm and the 99th percentile within
+// half a voxel (a sample after a skip sits elsewhere along the ray; the linear refinement then
+// lands within a fraction of a voxel); normals within 2 degrees at the median, and on smooth
+// surfaces within 10 at the 99th percentile (from the vertices two pixels apart against the
+// reference's central differences of the field; at a crease the two differ by design).
 void expect_close(const Agreement& a, double voxel_mm, const std::string& what) {
   ASSERT_GT(a.both, 1000u) << what;
   const double median = testing::percentile(a.distance_mm, 0.5), p99 = testing::percentile(a.distance_mm, 0.99);
-  const double angle_median = testing::percentile(a.angle_deg, 0.5), angle_p99 = testing::percentile(a.angle_deg, 0.99);
+  ASSERT_GT(a.smooth_angle_deg.size(), a.both / 2) << what;
+  const double angle_median = testing::percentile(a.angle_deg, 0.5);
+  const double angle_p99 = testing::percentile(a.smooth_angle_deg, 0.99);
   ::testing::Test::RecordProperty(what + "_hit_share", std::to_string(a.hit_share()));
   ::testing::Test::RecordProperty(what + "_median_mm", std::to_string(median));
   ::testing::Test::RecordProperty(what + "_p99_mm", std::to_string(p99));
   ::testing::Test::RecordProperty(what + "_angle_median_deg", std::to_string(angle_median));
-  ::testing::Test::RecordProperty(what + "_angle_p99_deg", std::to_string(angle_p99));
+  ::testing::Test::RecordProperty(what + "_smooth_angle_p99_deg", std::to_string(angle_p99));
   EXPECT_GT(a.hit_share(), 0.99) << what << ": both " << a.both << ", only float " << a.only_reference
                                  << ", only fixed " << a.only_fixed;
   EXPECT_LT(median, 1.0) << what;
@@ -347,63 +373,36 @@ TEST(FixedRaycast, SaturatedVolumeOfFreeSpaceHitsNothingAndASignFlipIsFound) {
   EXPECT_LT(maps.normals.at(model.K.width / 2, model.K.height / 2).z(), -0.99f);  // faces the camera
 }
 
-TEST(FixedRaycast, ANormalFallsBackToItsCellsGradientWhenAnyOfItsNeighbourVoxelsIsUnobserved) {
-  // Central differences read the 24 voxels around the hit's cell (x - 1 .. x + 2 in its four
-  // rows, x and x + 1 one row and one slice either side). With one of them unobserved, the
-  // normal is the gradient inside the cell instead, which differs in a field that is not linear
-  // (the saturation values). Probe pixels 16 apart, and one ring offset at a time zeroed around
-  // all of them; a probe whose march itself read the zeroed voxel (its vertex moved) does not
-  // count, but every offset needs some probe that does.
-  const CornerModel model(48);
-  TsdfVolume volume;
-  BrickGrid bricks;
-  fill_with_saturation_values(model, volume, bricks);
-  const Pose T = model.T_volume_from_cam(2);
-  SurfaceMaps before, after;
-  before.init(model.K.width, model.K.height);
-  after.init(model.K.width, model.K.height);
-  raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, before, SimdPath::scalar);
-  std::vector<std::pair<int, Eigen::Vector3i>> probes;  // pixel index, hit cell
-  for (int v = 8; v < model.K.height; v += 16)
-    for (int u = 8; u < model.K.width; u += 16) {
-      const Eigen::Vector3f& vertex = before.vertices.at(u, v);
-      if (!is_valid(vertex)) continue;
-      const Eigen::Vector3f g = vertex.cwiseQuotient(volume.voxel_size()) - Eigen::Vector3f::Constant(0.5f);
-      const Eigen::Vector3f fraction = g - g.array().floor().matrix();
-      if ((fraction.array() < 1e-3f).any() || (fraction.array() > 1.0f - 1e-3f).any()) continue;  // cell unclear
-      probes.emplace_back(v * model.K.width + u, g.array().floor().cast<int>());
-    }
-  ASSERT_GT(probes.size(), 10u);
-  std::vector<Eigen::Vector3i> ring;
-  for (int dz = 0; dz <= 1; ++dz)
-    for (int dy = 0; dy <= 1; ++dy)
-      for (int dx : {-1, 2}) ring.emplace_back(dx, dy, dz);
-  for (int d : {-1, 2})
-    for (int e = 0; e <= 1; ++e)
-      for (int dx = 0; dx <= 1; ++dx) {
-        ring.emplace_back(dx, d, e);
-        ring.emplace_back(dx, e, d);
+TEST(FixedRaycast, NormalsComeFromTheVerticesTwoPixelsApartAndAVertexWithoutOneIsDropped) {
+  // A normal is (down - up) x (right - left) of the vertices two pixels away, normalised; a hit
+  // without all four of them (the image border, the edge of a hole) is no hit. Checked where the
+  // four are still valid in the output (a neighbour may itself have been dropped after the
+  // normals were formed); the image's 2-pixel border holds no hit.
+  const FloatFused fused;
+  const CornerModel& model = fused.model;
+  SurfaceMaps maps;
+  maps.init(model.K.width, model.K.height);
+  raycast_q15(fused.volume, fused.bricks, model.K, model.T_volume_from_cam(2), kMinDepthM, kMaxDepthM,
+              RaycastConfig{}, maps, SimdPath::scalar);
+  const int w = model.K.width, h = model.K.height;
+  int checked = 0;
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const bool valid = is_valid(maps.vertices.at(u, v));
+      ASSERT_EQ(valid, is_valid(maps.normals.at(u, v))) << u << "," << v;
+      if (u < 2 || v < 2 || u + 2 >= w || v + 2 >= h) {
+        ASSERT_FALSE(valid) << u << "," << v;
+        continue;
       }
-  ASSERT_EQ(ring.size(), 24u);
-  const std::vector<std::uint8_t> weights(volume.weight_data(), volume.weight_data() + volume.voxel_count());
-  for (const Eigen::Vector3i& offset : ring) {
-    for (const auto& probe : probes) {
-      const Eigen::Vector3i p = probe.second + offset;
-      volume.weight_data()[volume.index(p.x(), p.y(), p.z())] = 0;
+      if (!valid) continue;
+      const Eigen::Vector3f &left = maps.vertices.at(u - 2, v), &right = maps.vertices.at(u + 2, v);
+      const Eigen::Vector3f &up = maps.vertices.at(u, v - 2), &down = maps.vertices.at(u, v + 2);
+      if (!is_valid(left) || !is_valid(right) || !is_valid(up) || !is_valid(down)) continue;
+      const Eigen::Vector3f expected = (down - up).cross(right - left).normalized();
+      ASSERT_LT((maps.normals.at(u, v) - expected).norm(), 1e-5f) << u << "," << v;
+      ++checked;
     }
-    for (SimdPath path : {SimdPath::scalar, best_simd_path(false)}) {
-      raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, after, path);
-      int unmoved = 0;
-      for (const auto& probe : probes) {
-        const std::size_t i = static_cast<std::size_t>(probe.first);
-        if (!(after.vertices.data()[i] == before.vertices.data()[i])) continue;
-        ++unmoved;
-        EXPECT_NE(after.normals.data()[i], before.normals.data()[i]) << to_string(path) << " " << offset.transpose();
-      }
-      EXPECT_GT(unmoved, 0) << to_string(path) << " " << offset.transpose();
-    }
-    std::copy(weights.begin(), weights.end(), volume.weight_data());
-  }
+  EXPECT_GT(checked, w * h / 2);
 }
 
 class FixedRaycastPath : public ::testing::TestWithParam<SimdPath> {};
@@ -433,11 +432,14 @@ TEST_P(FixedRaycastPath, MatchesScalarAtImageWidthsAroundTheVectorWidth) {
   BrickGrid bricks;
   bricks.init(volume);
   bricks.rebuild(volume);
-  for (int width : {3, 4, 5, 7, 8, 9}) {
-    Intrinsics K = testing::test_intrinsics(width, 6);
+  // The rays are set up 4 pixels at a time and the normals formed 4 at a time inside the 2-pixel
+  // border: widths around both. Images narrower than 7 pixels may keep no hit at all.
+  for (int width : {3, 4, 5, 7, 8, 9, 11, 12, 13}) {
+    Intrinsics K = testing::test_intrinsics(width, 10);
     K.fx = K.fy = 60.0f;
+    const int min_hits = width >= 7 ? 1 : 0;
     const PathPair maps = raycast_scalar_and(path, volume, bricks, K, model.T_volume_from_cam(1));
-    EXPECT_GT(identical_hits(maps.scalar, maps.simd, "width " + std::to_string(width)), 0);
+    EXPECT_GE(identical_hits(maps.scalar, maps.simd, "width " + std::to_string(width)), min_hits);
     // An axis-aligned camera whose column 2 and row 3 rays have no x or y slope at all (the
     // rays parallel to a box face).
     K.cx = 2.0f;
@@ -445,7 +447,7 @@ TEST_P(FixedRaycastPath, MatchesScalarAtImageWidthsAroundTheVectorWidth) {
     Pose axis_aligned = Pose::Identity();
     axis_aligned.translation() = Eigen::Vector3d(1.28, 1.28, 0.2);
     const PathPair aligned = raycast_scalar_and(path, volume, bricks, K, axis_aligned);
-    EXPECT_GT(identical_hits(aligned.scalar, aligned.simd, "axis-aligned, width " + std::to_string(width)), 0);
+    EXPECT_GE(identical_hits(aligned.scalar, aligned.simd, "axis-aligned, width " + std::to_string(width)), min_hits);
   }
 }
 
@@ -496,7 +498,7 @@ TEST_P(FixedRaycastPath, MatchesScalarWithHintsHolesAndUnobservedCorners) {
   const RayDepthHint hint{mm.view(), 0.001f};
   const PathPair maps = raycast_scalar_and(path, volume, bricks, model.K, model.T_volume_from_cam(2), &hint);
   EXPECT_GT(identical_hits(maps.scalar, maps.simd, "hinted, unobserved corners"),
-            static_cast<int>(maps.scalar.vertices.size()) / 4);
+            static_cast<int>(maps.scalar.vertices.size()) / 8);  // the moved hints leave gaps: their neighbours lose normals
   const RaycastQ15Stats& want = maps.scalar_stats;
   const RaycastQ15Stats& got = maps.simd_stats;
   EXPECT_GT(want.hinted, static_cast<int>(maps.scalar.vertices.size()) / 2);

@@ -41,9 +41,9 @@ void vertex_map_u16_scalar(ImageView<const std::uint16_t> depth, float metres_pe
       out.at(x, y) = vertex_u16_at(depth, metres_per_unit, lut.x_factors(), lut.y_factors(), x, y);
 }
 
-void normal_map_fast_scalar(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out) {
+void normal_map_fast_scalar(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out, int spacing) {
   for (int y = 0; y < out.height; ++y)
-    for (int x = 0; x < out.width; ++x) out.at(x, y) = normal_fast_at(vertices, x, y);
+    for (int x = 0; x < out.width; ++x) out.at(x, y) = normal_fast_at(vertices, x, y, spacing);
 }
 
 }  // namespace detail
@@ -62,15 +62,16 @@ void compute_vertex_map_u16(ImageView<const std::uint16_t> depth, float metres_p
 }
 
 void compute_normal_map_fast(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out,
-                             SimdPath path) {
-  if (!same_size(vertices, out) || vertices.data == out.data) return;
+                             SimdPath path, int spacing) {
+  if (!same_size(vertices, out) || vertices.data == out.data || spacing < 1) return;
   if constexpr (kX86) {
-    if (path == SimdPath::sse41 || path == SimdPath::avx2) return detail::normal_map_fast_sse41(vertices, out);
+    if (path == SimdPath::sse41 || path == SimdPath::avx2)
+      return detail::normal_map_fast_sse41(vertices, out, spacing);
   }
   if constexpr (kNeon) {
-    if (path == SimdPath::neon) return detail::normal_map_fast_neon(vertices, out);
+    if (path == SimdPath::neon) return detail::normal_map_fast_neon(vertices, out, spacing);
   }
-  detail::normal_map_fast_scalar(vertices, out);
+  detail::normal_map_fast_scalar(vertices, out, spacing);
 }
 
 }  // namespace sf::pipe

@@ -5,6 +5,7 @@
 #if defined(__aarch64__)
 #include <arm_neon.h>
 
+#include <algorithm>
 #include <limits>
 
 #include "pipeline/fixed/maps_fast.hpp"
@@ -37,14 +38,14 @@ int vertex_row_neon(const std::uint16_t* depth, int width, float metres_per_unit
   return x;
 }
 
-int normal_row_neon(ImageView<const Eigen::Vector3f> v, int y, Eigen::Vector3f* out) {
+int normal_row_neon(ImageView<const Eigen::Vector3f> v, int y, int spacing, Eigen::Vector3f* out) {
   const float32x4_t nan = vdupq_n_f32(std::numeric_limits<float>::quiet_NaN());
   const Eigen::Vector3f* row = v.row(y);
-  const Eigen::Vector3f* row_up = v.row(y - 1);
-  const Eigen::Vector3f* row_down = v.row(y + 1);
-  int x = 1;
-  for (; x + 4 <= v.width - 1; x += 4) {
-    const float32x4x3_t left = vld3q_f32(row[x - 1].data()), right = vld3q_f32(row[x + 1].data());
+  const Eigen::Vector3f* row_up = v.row(y - spacing);
+  const Eigen::Vector3f* row_down = v.row(y + spacing);
+  int x = spacing;
+  for (; x + 4 <= v.width - spacing; x += 4) {
+    const float32x4x3_t left = vld3q_f32(row[x - spacing].data()), right = vld3q_f32(row[x + spacing].data());
     const float32x4x3_t up = vld3q_f32(row_up[x].data()), down = vld3q_f32(row_down[x].data());
     const float32x4_t centre_x = vld3q_f32(row[x].data()).val[0];
     // Valid: no NaN among the five x components (x == x is false for NaN). A NaN x of a
@@ -83,15 +84,15 @@ void vertex_map_u16_neon(ImageView<const std::uint16_t> depth, float metres_per_
   }
 }
 
-void normal_map_fast_neon(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out) {
+void normal_map_fast_neon(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out, int spacing) {
   for (int y = 0; y < out.height; ++y) {
     Eigen::Vector3f* row = out.row(y);
     int x_done = 0;
-    if (y > 0 && y < out.height - 1) {
-      row[0] = normal_fast_at(vertices, 0, y);
-      x_done = normal_row_neon(vertices, y, row);
+    if (y >= spacing && y < out.height - spacing) {
+      for (int x = 0; x < std::min(spacing, out.width); ++x) row[x] = normal_fast_at(vertices, x, y, spacing);
+      x_done = std::max(normal_row_neon(vertices, y, spacing, row), std::min(spacing, out.width));
     }
-    for (int x = x_done; x < out.width; ++x) row[x] = normal_fast_at(vertices, x, y);
+    for (int x = x_done; x < out.width; ++x) row[x] = normal_fast_at(vertices, x, y, spacing);
   }
 }
 

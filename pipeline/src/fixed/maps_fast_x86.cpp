@@ -6,6 +6,7 @@
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
 
+#include <algorithm>
 #include <limits>
 
 #include "pipeline/fixed/maps_fast.hpp"
@@ -61,17 +62,17 @@ SF_SSE41 int vertex_row_sse41(const std::uint16_t* depth, int width, float metre
   return x;
 }
 
-// Interior pixels x .. x+3 of row y, all four inside [1, width - 2].
-SF_SSE41 int normal_row_sse41(ImageView<const Eigen::Vector3f> v, int y, Eigen::Vector3f* out) {
+// Interior pixels x .. x+3 of row y, all four inside [spacing, width - 1 - spacing].
+SF_SSE41 int normal_row_sse41(ImageView<const Eigen::Vector3f> v, int y, int spacing, Eigen::Vector3f* out) {
   const __m128 nan = _mm_set1_ps(std::numeric_limits<float>::quiet_NaN());
   const __m128 zero = _mm_setzero_ps();
   const __m128 one = _mm_set1_ps(1.0f);
   const Eigen::Vector3f* row = v.row(y);
-  const Eigen::Vector3f* row_up = v.row(y - 1);
-  const Eigen::Vector3f* row_down = v.row(y + 1);
-  int x = 1;
-  for (; x + 4 <= v.width - 1; x += 4) {
-    const Soa left = load4(row + x - 1), right = load4(row + x + 1);
+  const Eigen::Vector3f* row_up = v.row(y - spacing);
+  const Eigen::Vector3f* row_down = v.row(y + spacing);
+  int x = spacing;
+  for (; x + 4 <= v.width - spacing; x += 4) {
+    const Soa left = load4(row + x - spacing), right = load4(row + x + spacing);
     const Soa up = load4(row_up + x), down = load4(row_down + x);
     const __m128 centre_x = load4(row + x).x;
     // Valid: no NaN among the five x components.
@@ -105,15 +106,15 @@ void vertex_map_u16_sse41(ImageView<const std::uint16_t> depth, float metres_per
   }
 }
 
-void normal_map_fast_sse41(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out) {
+void normal_map_fast_sse41(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out, int spacing) {
   for (int y = 0; y < out.height; ++y) {
     Eigen::Vector3f* row = out.row(y);
     int x_done = 0;
-    if (y > 0 && y < out.height - 1) {
-      row[0] = normal_fast_at(vertices, 0, y);
-      x_done = normal_row_sse41(vertices, y, row);
+    if (y >= spacing && y < out.height - spacing) {
+      for (int x = 0; x < std::min(spacing, out.width); ++x) row[x] = normal_fast_at(vertices, x, y, spacing);
+      x_done = std::max(normal_row_sse41(vertices, y, spacing, row), std::min(spacing, out.width));
     }
-    for (int x = x_done; x < out.width; ++x) row[x] = normal_fast_at(vertices, x, y);
+    for (int x = x_done; x < out.width; ++x) row[x] = normal_fast_at(vertices, x, y, spacing);
   }
 }
 

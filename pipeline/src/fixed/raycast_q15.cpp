@@ -1,6 +1,11 @@
 #include "pipeline/fixed/raycast_q15.hpp"
 
 #include <algorithm>
+#include <cstddef>
+#include <utility>
+
+#include "pipeline/fixed/maps_fast.hpp"
+#include "pipeline/kernels/maps_shared.hpp"
 
 #include "raycast_q15_lanes.hpp"
 #include "raycast_q15_march.hpp"
@@ -116,7 +121,6 @@ inline void march_lanes(const LaneVolume& vol, const LaneConstants& k, int width
     for (int i = 0; i < kLanes; ++i) {
       if (!(lanes.hit[i] | lanes.miss[i])) continue;
       rays.finish(lanes.u[i], lanes.v[i], lanes.hit[i] != 0, lanes.t_hit[i],
-                  Eigen::Vector3f(lanes.dgx[i], lanes.dgy[i], lanes.dgz[i]),
                   Eigen::Vector3f(lanes.dirx[i], lanes.diry[i], lanes.dirz[i]));
       lanes.running[i] = 0;
       refill(lanes, i);
@@ -137,6 +141,18 @@ inline void march_lanes(const LaneVolume& vol, const LaneConstants& k, int width
 
 #endif  // __ARM_NEON
 
+// The normals from the vertices, kNormalSpacing pixels either side (compute_normal_map_fast), and
+// a vertex without a normal dropped: the maps' invariant is a valid vertex exactly where there
+// is a valid normal.
+constexpr int kNormalSpacing = 2;
+void normals_from_vertices(SurfaceMaps& out, SimdPath path) {
+  compute_normal_map_fast(std::as_const(out.vertices).view(), out.normals.view(), path, kNormalSpacing);
+  Eigen::Vector3f* vertices = out.vertices.data();
+  const Eigen::Vector3f* normals = out.normals.data();
+  for (std::size_t i = 0; i < out.vertices.size(); ++i)
+    if (!is_valid(normals[i])) vertices[i] = invalid_point();
+}
+
 }  // namespace
 
 RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, const Intrinsics& K,
@@ -147,7 +163,7 @@ RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, c
   mp.far_step = volume.truncation() * config.step_fraction_of_truncation;
   mp.near_step = 0.5f * h.minCoeff();
   mp.nudge = 1e-3f * h.minCoeff();
-  Rays rays(volume, bricks, K, T_volume_from_cam, near_m, far_m, hint, bound_by_bricks, path != SimdPath::scalar, out);
+  Rays rays(volume, bricks, K, T_volume_from_cam, near_m, far_m, hint, bound_by_bricks, out);
   const Volume& vol = rays.volume();
   RaycastQ15Stats& stats = rays.stats();
 
@@ -158,6 +174,7 @@ RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, c
     const Eigen::Vector3f& g0 = rays.grid_origin();
     const LaneConstants k{g0.x(), g0.y(), g0.z(), mp.far_step, mp.near_step, mp.nudge};
     march_lanes(lane_volume, k, out.width(), out.height(), rays);
+    normals_from_vertices(out, path);
     return stats;
   }
 #endif
@@ -189,6 +206,7 @@ RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, c
     }
     for (int i = 0; i < count; ++i) rays.finish(lanes[i]);
   }
+  normals_from_vertices(out, path);
   return stats;
 }
 

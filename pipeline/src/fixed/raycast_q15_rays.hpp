@@ -1,7 +1,7 @@
 #pragma once
 // raycast_q15's work per ray around the march (private to the kernel; see raycast_q15.hpp):
 // setting a pixel's ray up (start: direction, interval, tile depth bound, box, hint window) and
-// writing the pixel from the march's end (finish: vertex and normal). The frame's constants are
+// writing the pixel's vertex from the march's end (finish). The frame's constants are
 // computed once, in the constructor, so that a ray costs only its own arithmetic.
 #include <algorithm>
 #include <cmath>
@@ -73,10 +73,8 @@ struct RaySetUp {
 
 class Rays {
  public:
-  // vector_gradient: normals by Volume::central_differences_vector (the SIMD paths).
   Rays(const TsdfVolume& volume, const BrickGrid& bricks, const Intrinsics& K, const Pose& T_volume_from_cam,
-       float near_m, float far_m, const RayDepthHint* hint, bool bound_by_bricks, bool vector_gradient,
-       SurfaceMaps& out)
+       float near_m, float far_m, const RayDepthHint* hint, bool bound_by_bricks, SurfaceMaps& out)
       : vol_(volume, bricks),
         K_(K),
         R_(T_volume_from_cam.linear().cast<float>()),
@@ -90,7 +88,6 @@ class Rays {
         front_(window_front_base(volume.truncation(), volume.voxel_size().minCoeff())),
         back_(window_back_base(volume.truncation(), volume.voxel_size().minCoeff())),
         bound_by_bricks_(bound_by_bricks),
-        vector_gradient_(vector_gradient),
         out_(out) {
     if (hint != nullptr && hint->depth.width == out.width() && hint->depth.height == out.height()) {
       hint_ = hint->depth.data;
@@ -177,17 +174,15 @@ class Rays {
     return true;
   }
 
-  // Writes m's pixel: its vertex and normal where it hit, invalid otherwise.
-  void finish(const March& m) { finish(m.u, m.v, m.state == March::kHit, m.t_hit, m.ray.dg, m.dir); }
-  // The same for the ray of pixel (u, v) with slopes dg and direction dir that hit at t_hit.
-  void finish(int u, int v, bool hit, float t_hit, const Eigen::Vector3f& dg, const Eigen::Vector3f& dir) {
-    if (!hit || !finish_hit(t_hit, dg, dir, out_.vertices.at(u, v), out_.normals.at(u, v))) finish_miss(u, v);
+  // Writes m's pixel's vertex: where it hit, invalid otherwise (the normals come after the
+  // march, from the vertices).
+  void finish(const March& m) { finish(m.u, m.v, m.state == March::kHit, m.t_hit, m.dir); }
+  // The same for the ray of pixel (u, v) with direction dir that hit at t_hit.
+  void finish(int u, int v, bool hit, float t_hit, const Eigen::Vector3f& dir) {
+    out_.vertices.at(u, v) = hit ? Eigen::Vector3f(origin_ + t_hit * dir) : invalid_point();
   }
   // Pixel (u, v) invalid.
-  void finish_miss(int u, int v) {
-    out_.vertices.at(u, v) = invalid_point();
-    out_.normals.at(u, v) = invalid_point();
-  }
+  void finish_miss(int u, int v) { out_.vertices.at(u, v) = invalid_point(); }
 
  private:
   // The y of the camera ray through row v (at depth 1).
@@ -259,26 +254,13 @@ class Rays {
     restart(m, lane(r.t0), lane(r.t1));
   }
 
-  bool finish_hit(float t_hit, const Eigen::Vector3f& dg, const Eigen::Vector3f& dir, Eigen::Vector3f& vertex,
-                  Eigen::Vector3f& normal) const {
-    Eigen::Vector3f gradient;
-    const Eigen::Vector3f g = g0_ + t_hit * dg;
-    if (!(vector_gradient_ ? vol_.gradient<true>(g, gradient) : vol_.gradient<false>(g, gradient))) return false;
-    gradient = gradient.cwiseProduct(inv_h_);  // per metre: only the direction matters
-    const float length = gradient.norm();
-    if (!(length > 0.0f)) return false;
-    vertex = origin_ + t_hit * dir;
-    normal = gradient / length;
-    return true;
-  }
-
   const Volume vol_;
   const Intrinsics& K_;
   const Eigen::Matrix3f R_;
   const Eigen::Vector3f origin_, box_, inv_h_, g0_;
   const float near_m_, far_m_, range_margin_;  // margin: float rounding of box corners and ray positions
   const float front_, back_;                   // the hint window's reach without the sensor noise
-  const bool bound_by_bricks_, vector_gradient_;
+  const bool bound_by_bricks_;
   SurfaceMaps& out_;
   const std::uint16_t* hint_ = nullptr;
   std::size_t hint_stride_ = 0;

@@ -1,6 +1,6 @@
 #pragma once
-// raycast_q15's view of the volume: cells, integer trilinear samples, weight checks, brick skip
-// flags and gradients (see raycast_q15.hpp for the numeric contract). Private to the kernel.
+// raycast_q15's view of the volume: cells, integer trilinear samples, weight checks and brick
+// skip flags (see raycast_q15.hpp for the numeric contract). Private to the kernel.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -30,7 +30,6 @@ constexpr int kLanes = 4;
 typedef float LaneF __attribute__((vector_size(4 * kLanes)));
 typedef std::int32_t LaneI __attribute__((vector_size(4 * kLanes)));
 typedef std::uint64_t LaneBits __attribute__((vector_size(4 * kLanes)));
-typedef std::int16_t LaneS __attribute__((vector_size(2 * kLanes)));
 
 inline __attribute__((always_inline)) bool any(LaneI mask) {
   const LaneBits bits = __builtin_bit_cast(LaneBits, mask);
@@ -41,7 +40,6 @@ inline __attribute__((always_inline)) LaneI broadcast(std::int32_t x) { return L
 inline __attribute__((always_inline)) LaneI lerp_lanes(LaneI a, LaneI b, LaneI f) {
   return a + (((b - a) * f + (1 << (kFracBits - 1))) >> kFracBits);
 }
-inline __attribute__((always_inline)) LaneI lerp_lanes(LaneI a, LaneI b, int f) { return lerp_lanes(a, b, broadcast(f)); }
 // Words that each hold two voxels (x, x + 1) of a row, voxel x in the low half: voxel x's
 // lane and voxel x + 1's, sign-extended.
 inline __attribute__((always_inline)) LaneI voxel_x(LaneI pairs) { return (pairs << 16) >> 16; }
@@ -170,157 +168,6 @@ class Volume {
     const std::uint8_t* w = weight_ + base;
     return (w[0] != 0) & (w[1] != 0) & (w[sy_] != 0) & (w[sy_ + 1] != 0) & (w[sz_] != 0) & (w[sz_ + 1] != 0) &
            (w[sz_ + sy_] != 0) & (w[sz_ + sy_ + 1] != 0);
-  }
-
-  // All 32 voxels of the six cells next to c's (one voxel along each axis) observed; c's
-  // indices must be at least 1 and at most n - 3 on every axis.
-  bool neighbourhood_observed(const Cell& c) const {
-    const std::uint8_t* w = weight_ + c.base;
-    const std::ptrdiff_t sy = static_cast<std::ptrdiff_t>(sy_), sz = static_cast<std::ptrdiff_t>(sz_);
-    const auto word = [](const std::uint8_t* p) {  // 4 weights
-      std::uint32_t v;
-      std::memcpy(&v, p, 4);
-      return v;
-    };
-    const auto pair = [](const std::uint8_t* p) {  // 2 weights
-      std::uint16_t v;
-      std::memcpy(&v, p, 2);
-      return static_cast<std::uint32_t>(v);
-    };
-    // x from -1 to 2 in the rows y, z = 0..1; the pairs x, x + 1 at y = -1, 2 and z = -1, 2.
-    // The classic zero-byte bit trick (a zero byte borrows), OR-ed over the words: no early exit,
-    // since nearly every hit passes.
-    const auto zero_bytes = [](std::uint32_t v) { return (v - 0x01010101u) & ~v & 0x80808080u; };
-    return (zero_bytes(word(w - 1)) | zero_bytes(word(w + sy - 1)) | zero_bytes(word(w + sz - 1)) |
-            zero_bytes(word(w + sz + sy - 1)) | zero_bytes(pair(w - sy) | pair(w + 2 * sy) << 16) |
-            zero_bytes(pair(w + sz - sy) | pair(w + sz + 2 * sy) << 16) |
-            zero_bytes(pair(w - sz) | pair(w + 2 * sz) << 16) |
-            zero_bytes(pair(w + sy - sz) | pair(w + sy + 2 * sz) << 16)) == 0;
-  }
-
-  // Gradient of the trilinear field inside g's cell, in raw units per voxel (tsdf_cell_gradient).
-  bool cell_gradient(const Eigen::Vector3f& g, Eigen::Vector3f& gradient) const {
-    Cell c;
-    if (!cell(g, c) || !observed(c)) return false;
-    const std::int16_t* s = sdf_ + c.base;
-    float v[2][2][2];
-    for (int dz = 0; dz < 2; ++dz)
-      for (int dy = 0; dy < 2; ++dy)
-        for (int dx = 0; dx < 2; ++dx)
-          v[dz][dy][dx] = static_cast<float>(s[static_cast<std::size_t>(dz) * sz_ + static_cast<std::size_t>(dy) * sy_ +
-                                               static_cast<std::size_t>(dx)]);
-    const float fx = static_cast<float>(c.fx) / kFracScale;
-    const float fy = static_cast<float>(c.fy) / kFracScale;
-    const float fz = static_cast<float>(c.fz) / kFracScale;
-    const auto lerp = [](float a, float b, float t) { return a + t * (b - a); };
-    const auto bilerp = [&](float a, float b, float c2, float d, float s2, float t) {
-      return lerp(lerp(a, b, s2), lerp(c2, d, s2), t);
-    };
-    gradient.x() = bilerp(v[0][0][1] - v[0][0][0], v[0][1][1] - v[0][1][0], v[1][0][1] - v[1][0][0],
-                          v[1][1][1] - v[1][1][0], fy, fz);
-    gradient.y() = bilerp(v[0][1][0] - v[0][0][0], v[0][1][1] - v[0][0][1], v[1][1][0] - v[1][0][0],
-                          v[1][1][1] - v[1][0][1], fx, fz);
-    gradient.z() = bilerp(v[1][0][0] - v[0][0][0], v[1][0][1] - v[0][0][1], v[1][1][0] - v[0][1][0],
-                          v[1][1][1] - v[0][1][1], fx, fy);
-    return true;
-  }
-
-  // Central differences one voxel either side (tsdf_gradient), in raw units per voxel: the
-  // points g +- one voxel along an axis have g's fractions, in the cells next to g's. Falls back
-  // to the gradient inside g's cell unless all six neighbouring cells are inside and observed.
-  // The six cells share 32 voxels: their weights are checked once, and each x-interpolated row
-  // value is formed once (20 of them instead of 24), each then in the same order of lerps as
-  // sample(), so the result is what six sample() calls give.
-  // kVector: the x-lerps of the 20 rows in five vector lerps and the y- and z-lerps in five
-  // (the SIMD paths); the same integer lerps, so the same bits.
-  template <bool kVector = false>
-  bool gradient(const Eigen::Vector3f& g, Eigen::Vector3f& out) const {
-    Cell c;
-    if (!cell(g, c)) return false;
-    // Both neighbouring cells inside: cell index - 1 >= 0 and + 1 < n - 1, on every axis.
-    // (As unsigned differences: c - 1 in [0, n - 4].)
-    const auto within = [](int i, int n) -> int { return static_cast<unsigned>(i - 1) <= static_cast<unsigned>(n - 4); };
-    if (!(within(c.x, n_.x()) & within(c.y, n_.y()) & within(c.z, n_.z())) || !neighbourhood_observed(c))
-      return cell_gradient(g, out);
-    if constexpr (kVector) {
-      out = central_differences_vector(c);
-      return true;
-    }
-    const std::ptrdiff_t sy = static_cast<std::ptrdiff_t>(sy_), sz = static_cast<std::ptrdiff_t>(sz_);
-    const std::int16_t* s = sdf_ + c.base;
-    // x-lerp of the row (dy, dz) starting dx voxels from the cell's corner.
-    const auto row = [&](int dx, int dy, int dz) {
-      const std::int16_t* r = s + dx + dy * sy + dz * sz;
-      return lerp_q12(r[0], r[1], c.fx);
-    };
-    // Rows at x offset 0: y in -1..2 for z in 0..1, and z in -1, 2 for y in 0..1.
-    int core[4][2];  // [dy + 1][dz]
-    for (int dy = -1; dy <= 2; ++dy)
-      for (int dz = 0; dz <= 1; ++dz) core[dy + 1][dz] = row(0, dy, dz);
-    const int z_lo[2] = {row(0, 0, -1), row(0, 1, -1)}, z_hi[2] = {row(0, 0, 2), row(0, 1, 2)};
-    const int x_plus = lerp_yz(c, row(1, 0, 0), row(1, 1, 0), row(1, 0, 1), row(1, 1, 1));
-    const int x_minus = lerp_yz(c, row(-1, 0, 0), row(-1, 1, 0), row(-1, 0, 1), row(-1, 1, 1));
-    const int y_plus = lerp_yz(c, core[2][0], core[3][0], core[2][1], core[3][1]);
-    const int y_minus = lerp_yz(c, core[0][0], core[1][0], core[0][1], core[1][1]);
-    const int z_plus = lerp_yz(c, core[1][1], core[2][1], z_hi[0], z_hi[1]);
-    const int z_minus = lerp_yz(c, z_lo[0], z_lo[1], core[1][0], core[2][0]);
-    out = Eigen::Vector3f(0.5f * static_cast<float>(x_plus - x_minus), 0.5f * static_cast<float>(y_plus - y_minus),
-                          0.5f * static_cast<float>(z_plus - z_minus));
-    return true;
-  }
-
-  // gradient()'s central differences with vectors of rows. Rows are named by (dy, dz).
-  Eigen::Vector3f central_differences_vector(const Cell& c) const {
-    const std::ptrdiff_t sy = static_cast<std::ptrdiff_t>(sy_), sz = static_cast<std::ptrdiff_t>(sz_);
-    const std::int16_t* s = sdf_ + c.base;
-    const auto quad = [](const std::int16_t* p) {  // voxels x - 1 .. x + 2 of a row
-      LaneS v;
-      std::memcpy(&v, p - 1, sizeof v);
-      return __builtin_convertvector(v, LaneI);
-    };
-    const auto pairs = [](const std::int16_t* a, const std::int16_t* b, const std::int16_t* d, const std::int16_t* e,
-                          LaneI& x0, LaneI& x1) {  // voxels x and x + 1 of four rows, a word each
-      std::int32_t w[4];
-      std::memcpy(&w[0], a, 4);
-      std::memcpy(&w[1], b, 4);
-      std::memcpy(&w[2], d, 4);
-      std::memcpy(&w[3], e, 4);
-      const LaneI words{w[0], w[1], w[2], w[3]};
-      x0 = voxel_x(words);
-      x1 = voxel_x1(words);
-    };
-    // Rows (0, 0), (1, 0), (0, 1), (1, 1), transposed: column k holds voxel x - 1 + k.
-    const LaneI q00 = quad(s), q10 = quad(s + sy), q01 = quad(s + sz), q11 = quad(s + sz + sy);
-    const LaneI t0 = __builtin_shufflevector(q00, q10, 0, 4, 1, 5), t1 = __builtin_shufflevector(q01, q11, 0, 4, 1, 5);
-    const LaneI t2 = __builtin_shufflevector(q00, q10, 2, 6, 3, 7), t3 = __builtin_shufflevector(q01, q11, 2, 6, 3, 7);
-    const LaneI x_m1 = __builtin_shufflevector(t0, t1, 0, 1, 4, 5), x_0 = __builtin_shufflevector(t0, t1, 2, 3, 6, 7);
-    const LaneI x_p1 = __builtin_shufflevector(t2, t3, 0, 1, 4, 5), x_p2 = __builtin_shufflevector(t2, t3, 2, 3, 6, 7);
-    const LaneI core = lerp_lanes(x_0, x_p1, c.fx);      // the cell's own rows
-    const LaneI plus_x = lerp_lanes(x_p1, x_p2, c.fx);   // one voxel on in x
-    const LaneI minus_x = lerp_lanes(x_m1, x_0, c.fx);   // one voxel back
-    LaneI a0, a1, b0, b1;
-    pairs(s - sy, s + sz - sy, s + 2 * sy, s + sz + 2 * sy, a0, a1);  // (-1, 0), (-1, 1), (2, 0), (2, 1)
-    const LaneI y_ends = lerp_lanes(a0, a1, c.fx);
-    pairs(s - sz, s + sy - sz, s + 2 * sz, s + sy + 2 * sz, b0, b1);  // (0, -1), (1, -1), (0, 2), (1, 2)
-    const LaneI z_ends = lerp_lanes(b0, b1, c.fx);
-    // Each point's four rows as (y0 z0, y1 z0, y0 z1, y1 z1), as in sample(): the y-lerps take
-    // the even rows to the odd ones.
-    const LaneI even_x = __builtin_shufflevector(plus_x, minus_x, 0, 2, 4, 6);
-    const LaneI odd_x = __builtin_shufflevector(plus_x, minus_x, 1, 3, 5, 7);
-    // y + 1: (1, 0), (2, 0), (1, 1), (2, 1); y - 1: (-1, 0), (0, 0), (-1, 1), (0, 1).
-    const LaneI even_y = __builtin_shufflevector(core, y_ends, 1, 3, 4, 5);
-    const LaneI odd_y = __builtin_shufflevector(core, y_ends, 6, 7, 0, 2);
-    // z + 1: (0, 1), (1, 1), (0, 2), (1, 2); z - 1: (0, -1), (1, -1), (0, 0), (1, 0).
-    const LaneI even_z = __builtin_shufflevector(core, z_ends, 2, 6, 4, 0);
-    const LaneI odd_z = __builtin_shufflevector(core, z_ends, 3, 7, 5, 1);
-    const LaneI y_x = lerp_lanes(even_x, odd_x, c.fy);  // +x z0, +x z1, -x z0, -x z1
-    const LaneI y_y = lerp_lanes(even_y, odd_y, c.fy);
-    const LaneI y_z = lerp_lanes(even_z, odd_z, c.fy);
-    const LaneI xy = lerp_lanes(__builtin_shufflevector(y_x, y_y, 0, 2, 4, 6),
-                                __builtin_shufflevector(y_x, y_y, 1, 3, 5, 7), c.fz);  // +x, -x, +y, -y
-    const LaneI zz = lerp_lanes(y_z, __builtin_shufflevector(y_z, y_z, 1, 0, 3, 2), c.fz);  // +z at 0, -z at 2
-    return Eigen::Vector3f(0.5f * static_cast<float>(xy[0] - xy[1]), 0.5f * static_cast<float>(xy[2] - xy[3]),
-                           0.5f * static_cast<float>(zz[0] - zz[2]));
   }
 
  private:

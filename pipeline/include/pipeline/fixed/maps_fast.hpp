@@ -40,9 +40,10 @@ class VertexLut {
 void compute_vertex_map_u16(ImageView<const std::uint16_t> depth, float metres_per_unit, const VertexLut& lut,
                             ImageView<Eigen::Vector3f> out, SimdPath path);
 
-// vertices and out the same size (else nothing is written), not aliased. Never allocates.
+// vertices and out the same size (else nothing is written), not aliased. spacing: how many
+// pixels away the four neighbours are (at least 1; compute_normal_map's 1). Never allocates.
 void compute_normal_map_fast(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out,
-                             SimdPath path);
+                             SimdPath path, int spacing = 1);
 
 namespace detail {
 void vertex_map_u16_scalar(ImageView<const std::uint16_t> depth, float metres_per_unit, const VertexLut& lut,
@@ -51,9 +52,9 @@ void vertex_map_u16_sse41(ImageView<const std::uint16_t> depth, float metres_per
                           ImageView<Eigen::Vector3f> out);
 void vertex_map_u16_neon(ImageView<const std::uint16_t> depth, float metres_per_unit, const VertexLut& lut,
                          ImageView<Eigen::Vector3f> out);
-void normal_map_fast_scalar(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out);
-void normal_map_fast_sse41(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out);
-void normal_map_fast_neon(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out);
+void normal_map_fast_scalar(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out, int spacing);
+void normal_map_fast_sse41(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out, int spacing);
+void normal_map_fast_neon(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out, int spacing);
 }  // namespace detail
 
 }  // namespace sf::pipe

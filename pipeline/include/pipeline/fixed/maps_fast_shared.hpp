@@ -27,13 +27,14 @@ inline Eigen::Vector3f vertex_u16_at(ImageView<const std::uint16_t> depth, float
 }
 
 // normal_at's rule: interior pixels whose four neighbours and itself are valid; n = (down - up) x
-// (right - left), then n * (1 / sqrt(n . n)); a zero-length n is invalid.
-inline Eigen::Vector3f normal_fast_at(ImageView<const Eigen::Vector3f> v, int x, int y) {
-  if (x <= 0 || y <= 0 || x >= v.width - 1 || y >= v.height - 1) return invalid_point();
-  const Eigen::Vector3f& left = v.at(x - 1, y);
-  const Eigen::Vector3f& right = v.at(x + 1, y);
-  const Eigen::Vector3f& up = v.at(x, y - 1);
-  const Eigen::Vector3f& down = v.at(x, y + 1);
+// (right - left), then n * (1 / sqrt(n . n)); a zero-length n is invalid. The neighbours are
+// `spacing` pixels away (normal_at's: 1).
+inline Eigen::Vector3f normal_fast_at(ImageView<const Eigen::Vector3f> v, int x, int y, int spacing = 1) {
+  if (x < spacing || y < spacing || x >= v.width - spacing || y >= v.height - spacing) return invalid_point();
+  const Eigen::Vector3f& left = v.at(x - spacing, y);
+  const Eigen::Vector3f& right = v.at(x + spacing, y);
+  const Eigen::Vector3f& up = v.at(x, y - spacing);
+  const Eigen::Vector3f& down = v.at(x, y + spacing);
   if (std::isnan(left.x()) || std::isnan(right.x()) || std::isnan(up.x()) || std::isnan(down.x()) ||
       std::isnan(v.at(x, y).x()))
     return invalid_point();

@@ -1,6 +1,7 @@
 #pragma once
 // raycast_q15: the fixed engine's raycast, on the volume's int16 SDF, into the same SurfaceMaps
-// as raycast() (raycast.hpp): vertices in the volume frame, unit normals, NaN where invalid.
+// as raycast() (raycast.hpp): vertices in the volume frame, unit normals, NaN where invalid; the
+// normals from the vertex map, as InfiniTAM forms its ICP normals (below).
 //
 // Per pixel, the ray is clipped to the volume box and to [near_m, far_m] (depths along the optical
 // axis), as in raycast(). Where the cell under the current sample lies in a brick that BrickGrid
@@ -42,17 +43,25 @@
 // Counted exactly (x86-64 build under qemu-x86_64 with ../shared/tools/qemu-insn), the fr1/rpy
 // clip's raycast went from 214-228 to 187-207 M instructions a frame; BM_RaycastQ15Hinted is
 // 5-20% faster.
-// Normals: central differences of the interpolated field one voxel either side, falling back
-// to the gradient inside the hit's cell, as tsdf_gradient does. The 24 weights around the cell
-// are checked four at a time (a zero-byte test on words); the SIMD paths form the 20 row lerps
-// and the 12 y- and 6 z-lerps in ten vector lerps (Volume::central_differences_vector), the same
-// integer lerps: on the fr1/rpy clip (aarch64) 122.1 -> 115.4 M raycast instructions a frame,
-// BM_RaycastQ15Simd/Hinted 4-8% faster on x86.
+// Normals: after the march, from the vertices two pixels away on each side,
+// (down - up) x (right - left) normalised (compute_normal_map_fast with spacing 2, as InfiniTAM's
+// smoothed ICP normals); a hit without all four of those vertices (the image's 2-pixel border,
+// the edge of a hole or of the surface) is dropped, so a vertex is valid exactly where its
+// normal is. raycast() takes central differences of the field one voxel either side, at 32
+// voxels a hit. Measured against those central differences (as this kernel had them until
+// 2026-12), one run after the other, avx2: fr1/rpy ATE 0.02504 -> 0.02426 m (the float
+// reference 0.0246 m), at 640x480 0.0265 m (359 of 360 frames tracked) -> 0.0230 m (all 360),
+// the shipped clip 0.0420 -> 0.0403 m, the synthetic tabletop (e2e) 0.41 -> 0.42 mm (float
+// 0.39 mm); fr1/rpy raycast median 6.2 -> 4.7 ms, NEON raycast 53.3 -> 38.6 M instructions a
+// frame. Tried: normals from the neighbours one pixel away (0.0245 m, tabletop 0.48 mm), either
+// spacing with the field's gradient where a neighbour is missing instead of dropping the hit
+// (tabletop 0.52-0.54 mm, past its e2e gate), and the gradient inside the hit's cell
+// (tabletop 0.55 mm).
 //
-// Differences from raycast(): after a skip the samples sit elsewhere along the ray, so hits move
-// by a small fraction of a voxel (linear refinement of a near-linear field); a ray that enters a
-// skippable brick right after a negative sample ends there (raycast() ends at its next valid
-// positive sample). The bricks must be current: integrate with tsdf_integrate_q15, or call
+// Differences from raycast(), besides the normals and the hint: after a skip the samples sit
+// elsewhere along the ray, so hits move by a small fraction of a voxel (linear refinement of a
+// near-linear field); a ray that enters a skippable brick right after a negative sample ends
+// there (raycast() ends at its next valid positive sample). The bricks must be current: integrate with tsdf_integrate_q15, or call
 // BrickGrid::rebuild() after changing the volume any other way.
 //
 // Overflow behaviour: interpolation works on raw int16 values in int32: a lerp forms
