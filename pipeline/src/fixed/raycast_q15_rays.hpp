@@ -86,7 +86,7 @@ class Rays {
         far_m_(far_m),
         range_margin_(volume.voxel_size().maxCoeff()),
         front_(window_front_base(volume.truncation(), volume.voxel_size().minCoeff())),
-        back_(window_back_base(volume.truncation(), volume.voxel_size().minCoeff())),
+        back_(window_back_base(volume.voxel_size().minCoeff())),
         bound_by_bricks_(bound_by_bricks),
         out_(out) {
     if (hint != nullptr && hint->depth.width == out.width() && hint->depth.height == out.height()) {

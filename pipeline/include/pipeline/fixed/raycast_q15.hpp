@@ -17,15 +17,16 @@
 // With a depth hint (the frame just integrated, at this pose and resolution), the raycast
 // predicts the model near what the frame saw, and only there. A ray whose pixel has a depth d
 // marches only the window from d - (truncation / 4 + a voxel + 0.006 d^2) to
-// d + (truncation + 2 voxels + 0.006 d^2) of its interval: the fused surface sits within the
-// sensor noise of the measured one, and the window holds a positive sample before it and the
-// band behind it (raycast_q15_march.hpp, window_front_base). A pixel without depth marches the
+// d + (2 voxels + 0.006 d^2) of its interval: the fused surface sits within the sensor noise of
+// the measured one, and the window holds a positive sample before it and a step past it
+// (raycast_q15_march.hpp, window_front_base). A pixel without depth marches the
 // window from the smallest to the largest depth of its tile (TileHintRanges, 8x8 pixels at
 // 320x240), and is not marched when its tile has no depth at all (RaycastQ15Stats::
 // no_depth_in_tile). A window without a surface is a miss. A model surface outside the window
-// lies more than about 5 cm in front of the live depth or 14 cm behind it (plus the noise term):
-// the next frame's ICP (10 cm distance threshold) could pair the first rarely and the second
-// never, and the preview shows the model where the frame sees it. Until 2026-12 such rays
+// lies more than about 5 cm in front of the live depth or 6 cm behind it (plus the noise term,
+// 1.4 cm at 1.5 m): the next frame's ICP could pair it with the live point only as an outlier
+// (true matches lie within the sensor noise; the threshold is 10 cm), and the preview shows the
+// model where the frame sees it. Until 2026-12 such rays
 // marched their whole interval: on the fr1/rpy clip (frames 0-11, scalar march) they were 41% of
 // the rays, took 81% of the samples, and 77% of them found no surface at all. Measured: NEON
 // raycast 102.0 -> 55.7 M instructions a frame (the clip, frames 2-11); fr1/rpy (360 frames,
