@@ -107,9 +107,7 @@ bool build_undistort_map(const Intrinsics& lens, ImageView<SourcePixel> map) {
 }
 
 bool undistort_depth(DepthView in_mm, ImageView<const SourcePixel> map, ImageView<std::uint16_t> out_mm) {
-  if (!usable(in_mm) || map.empty() || out_mm.empty() || !same_size(in_mm, map) || !same_size(in_mm, out_mm) ||
-      in_mm.data == out_mm.data)
-    return false;
+  if (!undistort_sizes_fit(in_mm, map, out_mm)) return false;
   for (int v = 0; v < out_mm.height; ++v)
     for (int u = 0; u < out_mm.width; ++u) out_mm.at(u, v) = undistort_at(in_mm, map, u, v);
   return true;

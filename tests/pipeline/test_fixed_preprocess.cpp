@@ -196,6 +196,40 @@ TEST(FixedReduce, EverySimdPathEqualsScalarForOneByOneBlocks) {
   }
 }
 
+TEST(FixedUndistort, EverySimdPathEqualsTheSharedLoopAroundTheVectorWidth) {
+  // Maps with sources anywhere in the input (row 0 and the last row, column 0 and the last one)
+  // and a quarter without a source; inputs with a row stride wider than the image; the extremes
+  // of the depth range. And the refusals: another size, or the output as the input.
+  for (const int w : {1, 7, 8, 9, 15, 16, 17, 33}) {
+    const int h = 5, stride = w + 3;
+    std::mt19937 rng(static_cast<unsigned>(w));
+    std::vector<std::uint16_t> in_pixels(static_cast<std::size_t>(stride) * h);
+    const std::uint16_t specials[] = {0, 1, 65535, 1000};
+    for (std::uint16_t& d : in_pixels) d = specials[rng() % 4];
+    const DepthView in{in_pixels.data(), w, h, stride};
+    Image<SourcePixel> map(w, h);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        if (rng() % 4 != 0)
+          map.at(x, y) = {static_cast<std::int16_t>(rng() % static_cast<unsigned>(w)),
+                          static_cast<std::int16_t>(rng() % static_cast<unsigned>(h))};
+    Image<std::uint16_t> want(w, h), got(w, h);
+    ASSERT_TRUE(undistort_depth(in, std::as_const(map).view(), want.view()));
+    for (const SimdPath path : kSimdPaths) {
+      if (!simd_path_available(path)) continue;
+      got.fill(7);
+      ASSERT_TRUE(undistort_depth_u16(in, std::as_const(map).view(), got.view(), path)) << to_string(path);
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+          ASSERT_EQ(got.at(x, y), want.at(x, y)) << to_string(path) << " w " << w << " " << x << "," << y;
+      Image<std::uint16_t> other(w + 1, h);
+      EXPECT_FALSE(undistort_depth_u16(in, std::as_const(map).view(), other.view(), path));
+      const ImageView<std::uint16_t> aliased{in_pixels.data(), w, h, stride};
+      EXPECT_FALSE(undistort_depth_u16(in, std::as_const(map).view(), aliased, path));
+    }
+  }
+}
+
 TEST(FixedReduce, AllSaturatedOrAllEmptyBlocksAreInvalid) {
   for (const std::uint16_t value : {std::uint16_t{0}, std::uint16_t{65535}}) {
     const DepthImage in(34, 4, value);

@@ -22,6 +22,10 @@ class LensUndistortion {
   // input_mm undistorted into this object's frame when active, else input_mm itself. Never
   // allocates; false only when input_mm is not the lens' size.
   [[nodiscard]] bool apply(DepthView& input_mm);
+  // The map and the buffer apply() writes, for an engine's own undistortion kernel
+  // (undistort_depth_u16): the map is build_undistort_map's at the lens' size.
+  ImageView<const SourcePixel> map() const { return map_.view(); }
+  ImageView<std::uint16_t> output() { return undistorted_.view(); }
   std::size_t memory_bytes() const;
 
  private:

@@ -152,6 +152,18 @@ void reduce_depth_u16_unit(DepthView in_mm, const ReduceU16Params& p, ImageView<
 
 }  // namespace
 
+bool undistort_depth_u16(DepthView in_mm, ImageView<const SourcePixel> map, ImageView<std::uint16_t> out_mm,
+                         SimdPath path) {
+  if constexpr (detail::kBuildHasNeonPaths) {
+    if (path == SimdPath::neon) {
+      if (!undistort_sizes_fit(in_mm, map, out_mm)) return false;
+      detail::undistort_depth_neon(in_mm, map, out_mm);
+      return true;
+    }
+  }
+  return undistort_depth(in_mm, map, out_mm);
+}
+
 bool reduce_depth_u16(DepthView in_mm, const ReduceU16Params& p, ImageView<std::uint16_t> out_q, SimdPath path) {
   if (!usable(in_mm) || !usable(out_q) || p.factor_x < 1 || p.factor_y < 1 ||
       in_mm.width != out_q.width * p.factor_x || in_mm.height != out_q.height * p.factor_y ||
@@ -215,7 +227,11 @@ bool PreprocessorU16::run(DepthView input_mm, SimdPath path) {
     return false;
   }
   // Sizes were fixed by init(), so the stage calls below cannot refuse; ok only guards that.
-  bool ok = lens_.apply(input_mm);
+  bool ok = true;
+  if (lens_.active()) {
+    ok = undistort_depth_u16(input_mm, lens_.map(), lens_.output(), path);
+    input_mm = lens_.output();
+  }
   ok = ok && reduce_depth_u16(input_mm, reduce_, reduced_q_.view(), path);
 
   ImageView<const std::uint16_t> current = std::as_const(reduced_q_).view();

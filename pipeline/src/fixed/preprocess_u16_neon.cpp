@@ -1,10 +1,12 @@
-// NEON body of reduce_depth_u16: 8 output pixels (16 input columns, two rows, split into even
+// NEON bodies of reduce_depth_u16: 8 output pixels (16 input columns, two rows, split into even
 // and odd columns by vld2) a step, for 2x2 blocks wholly inside the ROI; everything else, and
-// other block factors, goes through reduce_u16_at.
+// other block factors, goes through reduce_u16_at. And of undistort_depth_u16: 8 pixels a step,
+// their source offsets formed in vector lanes and each sample loaded straight into its lane.
 #if defined(__aarch64__)
 #include <arm_neon.h>
 
 #include "pipeline/fixed/preprocess_u16.hpp"
+#include "pipeline/kernels/undistort_shared.hpp"
 
 namespace sf::pipe::detail {
 
@@ -77,6 +79,37 @@ int reduce_row_2x2(const std::uint16_t* row0, const std::uint16_t* row1, int x_b
 }
 
 }  // namespace
+
+void undistort_depth_neon(DepthView in_mm, ImageView<const SourcePixel> map, ImageView<std::uint16_t> out_mm) {
+  static_assert(sizeof(SourcePixel) == 2 * sizeof(std::int16_t));
+  const std::uint16_t* in = in_mm.data;
+  const int32x4_t stride = vdupq_n_s32(in_mm.stride);
+  for (int y = 0; y < out_mm.height; ++y) {
+    const SourcePixel* m = map.row(y);
+    std::uint16_t* out = out_mm.row(y);
+    int x = 0;
+    for (; x + 8 <= out_mm.width; x += 8) {
+      const int16x8x2_t source = vld2q_s16(reinterpret_cast<const std::int16_t*>(m + x));  // the x's, the y's
+      const uint16x8_t none = vcltzq_s16(source.val[0]);
+      // A pixel without a source reads in[0], and is zeroed after.
+      const int16x8_t sx = vbicq_s16(source.val[0], vreinterpretq_s16_u16(none));
+      const int16x8_t sy = vbicq_s16(source.val[1], vreinterpretq_s16_u16(none));
+      const int32x4_t lo = vmlaq_s32(vmovl_s16(vget_low_s16(sx)), vmovl_s16(vget_low_s16(sy)), stride);
+      const int32x4_t hi = vmlaq_s32(vmovl_high_s16(sx), vmovl_high_s16(sy), stride);
+      uint16x8_t d = vdupq_n_u16(0);
+      d = vld1q_lane_u16(in + vgetq_lane_s32(lo, 0), d, 0);
+      d = vld1q_lane_u16(in + vgetq_lane_s32(lo, 1), d, 1);
+      d = vld1q_lane_u16(in + vgetq_lane_s32(lo, 2), d, 2);
+      d = vld1q_lane_u16(in + vgetq_lane_s32(lo, 3), d, 3);
+      d = vld1q_lane_u16(in + vgetq_lane_s32(hi, 0), d, 4);
+      d = vld1q_lane_u16(in + vgetq_lane_s32(hi, 1), d, 5);
+      d = vld1q_lane_u16(in + vgetq_lane_s32(hi, 2), d, 6);
+      d = vld1q_lane_u16(in + vgetq_lane_s32(hi, 3), d, 7);
+      vst1q_u16(out + x, vbicq_u16(d, none));
+    }
+    for (; x < out_mm.width; ++x) out[x] = undistort_at(in_mm, map, x, y);
+  }
+}
 
 void reduce_depth_u16_neon(DepthView in_mm, const ReduceU16Params& p, ImageView<std::uint16_t> out_q) {
   if (p.factor_x != 2 || p.factor_y != 2) {

@@ -1,8 +1,9 @@
 #pragma once
 // Depth preprocessing of the fixed engine, on uint16: the float reference's stages and per-element
-// rules (preprocess.hpp) on integers. Undistortion (nearest pixel, the reference's own map and
-// undistort_depth), range/ROI crop fused into the block reduction, optional close and erosion,
-// and bilateral_u16. Per-element rules: pipeline/fixed/preprocess_u16_shared.hpp.
+// rules (preprocess.hpp) on integers. Undistortion (nearest pixel, the reference's own map;
+// undistort_depth_u16, which gathers 8 pixels a step on NEON: the clip's NEON preprocessing
+// 12.6 -> 10.8 M aarch64 instructions a frame), range/ROI crop fused into the block reduction,
+// optional close and erosion, and bilateral_u16. Per-element rules: pipeline/fixed/preprocess_u16_shared.hpp.
 //
 // Every kernel takes a SimdPath (pipeline/kernels/simd_path.hpp) that this CPU runs
 // (simd_path_available) and calls one whole function for it. Paths without a body of their own
@@ -102,9 +103,18 @@ class PreprocessorU16 {
   Image<std::uint16_t> filtered_;
 };
 
+// undistort_depth (preprocess.hpp) with a SIMD path: the same pixels, the same checks (false,
+// writing nothing, where it refuses). NEON gathers 8 pixels a step: their source offsets in
+// vector lanes, one load per pixel. Other paths run undistort_depth's loop (the gather is a load
+// and a select a pixel there; SSE4.1/AVX2 have no cheaper 16-bit gather).
+// Overflow behaviour: offsets y * stride + x in int32; an image holds fewer than 2^31 pixels.
+bool undistort_depth_u16(DepthView in_mm, ImageView<const SourcePixel> map, ImageView<std::uint16_t> out_mm,
+                         SimdPath path);
+
 namespace detail {
 // Path bodies behind the dispatchers (sizes already checked). x86 ones exist on x86 builds,
 // NEON ones on aarch64 builds.
+void undistort_depth_neon(DepthView in_mm, ImageView<const SourcePixel> map, ImageView<std::uint16_t> out_mm);
 void reduce_depth_u16_scalar(DepthView in_mm, const ReduceU16Params& p, ImageView<std::uint16_t> out_q);
 void reduce_depth_u16_avx2(DepthView in_mm, const ReduceU16Params& p, ImageView<std::uint16_t> out_q);
 void reduce_depth_u16_neon(DepthView in_mm, const ReduceU16Params& p, ImageView<std::uint16_t> out_q);

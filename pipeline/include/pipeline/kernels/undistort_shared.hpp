@@ -41,6 +41,13 @@ inline SourcePixel distorted_source_pixel(const Intrinsics& K, int u, int v) {
   return {static_cast<std::int16_t>(us), static_cast<std::int16_t>(vs)};
 }
 
+// The images an undistortion takes: all of one size, the output not the input.
+inline bool undistort_sizes_fit(DepthView in_mm, ImageView<const SourcePixel> map, ImageView<std::uint16_t> out_mm) {
+  const bool input_usable = !in_mm.empty() && in_mm.width > 0 && in_mm.height > 0 && in_mm.stride >= in_mm.width;
+  return input_usable && !map.empty() && !out_mm.empty() && map.width == in_mm.width && map.height == in_mm.height &&
+         out_mm.width == in_mm.width && out_mm.height == in_mm.height && in_mm.data != out_mm.data;
+}
+
 inline std::uint16_t undistort_at(DepthView in_mm, ImageView<const SourcePixel> map, int u, int v) {
   const SourcePixel s = map.at(u, v);
   return s.x < 0 ? std::uint16_t{0} : in_mm.at(s.x, s.y);
