@@ -205,60 +205,79 @@ void tsdf_integrate_q15(TsdfVolume& volume, BrickGrid& bricks, ImageView<const s
   const float row_half = 0.5f * static_cast<float>(kB - 1) * h.x();
   const Eigen::Matrix<float, 6, 1> row_reach = a_vol.col(0).cwiseAbs() * row_half;
 
+  // The same test on each super-brick first, its reach a voxel wider than its voxel centres' box
+  // (so that float rounding cannot cull a brick its own test keeps): the frustum holds a small
+  // part of the volume, and a super-brick outside it skips 64 bricks' tests at once.
+  constexpr int kS = 1 << BrickGrid::kSuperShift;
+  const Eigen::Vector3f super_half = h * (0.5f * static_cast<float>(kS * kB - 1) + 1.0f);
+  const Eigen::Matrix<float, 6, 1> super_reach = a_vol.cwiseAbs() * super_half;
+
   const Eigen::Vector3i& n = volume.resolution();
   const Eigen::Vector3i& dims = bricks.dims();
+  const Eigen::Vector3i& super_dims = bricks.super_dims();
   std::int16_t* sdf = volume.sdf_data();
   std::uint8_t* weight = volume.weight_data();
   Eigen::Vector3i lo = dims, hi = Eigen::Vector3i::Constant(-1);
-  for (int bz = 0; bz < dims.z(); ++bz)
-    for (int by = 0; by < dims.y(); ++by)
-      for (int bx = 0; bx < dims.x(); ++bx) {
-        const Eigen::Vector3i v0(bx * kB, by * kB, bz * kB);
-        // Full-brick extents for border bricks too: a larger box only culls less.
-        const Eigen::Vector3f centre = (v0.cast<float>() + Eigen::Vector3f::Constant(0.5f * kB)).cwiseProduct(h);
-        if (((a_vol * centre + b_vol + brick_reach).array() < 0.0f).any()) continue;
-        const Eigen::Vector3i v1 = (v0 + Eigen::Vector3i::Constant(kB)).cwiseMin(n);
-        const Eigen::Vector3f lo_cam = R * volume.voxel_center(v0.x(), v0.y(), v0.z()) + t;
-        const Eigen::Vector3i span = v1 - v0 - Eigen::Vector3i::Ones();
-        Eigen::Vector3f corners[8];
-        for (int k = 0; k < 8; ++k)
-          corners[k] = lo_cam + edge_x * static_cast<float>((k & 1) ? span.x() : 0) +
-                       edge_y * static_cast<float>((k & 2) ? span.y() : 0) +
-                       edge_z * static_cast<float>((k & 4) ? span.z() : 0);
-        const bool saturated = bricks.saturated_free(bricks.index(bx, by, bz));
-        if (brick_fate(corners, saturated, K, tiles, volume.truncation(), h.minCoeff(), p.metres_per_unit) ==
-            BrickFate::unchanged)
-          continue;
-        // Row setup by additions from the brick's first row (culling value and camera-frame
-        // start), instead of a 6x3 and a 3x3 product per row.
-        const Eigen::Vector3f c00 = volume.voxel_center(v0.x(), v0.y(), v0.z());
-        const Eigen::Matrix<float, 6, 1> f00 =
-            a_vol * (c00 + Eigen::Vector3f(row_half, 0.0f, 0.0f)) + b_vol + row_reach;
-        const Eigen::Matrix<float, 6, 1> df_y = a_vol.col(1) * h.y(), df_z = a_vol.col(2) * h.z();
-        BrickRows rows;
-        for (int i = 0; i < 3; ++i) {
-          rows.start[i] = lo_cam[i];
-          rows.edge_y[i] = edge_y[i];
-          rows.edge_z[i] = edge_z[i];
-        }
-        for (int i = 0; i < 6; ++i) {
-          rows.cull[i] = f00[i];
-          rows.cull_y[i] = df_y[i];
-          rows.cull_z[i] = df_z[i];
-        }
-        rows.count = v1.x() - v0.x();
-        rows.rows_y = v1.y() - v0.y();
-        rows.rows_z = v1.z() - v0.z();
-        rows.stride_y = static_cast<std::ptrdiff_t>(n.x());
-        rows.stride_z = static_cast<std::ptrdiff_t>(n.x()) * n.y();
-        const std::size_t first = volume.index(v0.x(), v0.y(), v0.z());
-        rows.sdf = sdf + first;
-        rows.weight = weight + first;
-        const bool touched = brick_fn(p, rows);
-        if (!touched) continue;  // no row ran: the brick and its skip flags are unchanged
-        bricks.set_brick(bx, by, bz, BrickGrid::scan_brick(volume, bx, by, bz));
-        lo = lo.cwiseMin(Eigen::Vector3i(bx, by, bz));
-        hi = hi.cwiseMax(Eigen::Vector3i(bx, by, bz));
+  // One brick: culled, or integrated and its statistics refreshed.
+  const auto visit_brick = [&](int bx, int by, int bz) {
+    const Eigen::Vector3i v0(bx * kB, by * kB, bz * kB);
+    // Full-brick extents for border bricks too: a larger box only culls less.
+    const Eigen::Vector3f centre = (v0.cast<float>() + Eigen::Vector3f::Constant(0.5f * kB)).cwiseProduct(h);
+    if (((a_vol * centre + b_vol + brick_reach).array() < 0.0f).any()) return;
+    const Eigen::Vector3i v1 = (v0 + Eigen::Vector3i::Constant(kB)).cwiseMin(n);
+    const Eigen::Vector3f lo_cam = R * volume.voxel_center(v0.x(), v0.y(), v0.z()) + t;
+    const Eigen::Vector3i span = v1 - v0 - Eigen::Vector3i::Ones();
+    Eigen::Vector3f corners[8];
+    for (int k = 0; k < 8; ++k)
+      corners[k] = lo_cam + edge_x * static_cast<float>((k & 1) ? span.x() : 0) +
+                   edge_y * static_cast<float>((k & 2) ? span.y() : 0) +
+                   edge_z * static_cast<float>((k & 4) ? span.z() : 0);
+    const bool saturated = bricks.saturated_free(bricks.index(bx, by, bz));
+    if (brick_fate(corners, saturated, K, tiles, volume.truncation(), h.minCoeff(), p.metres_per_unit) ==
+        BrickFate::unchanged)
+      return;
+    // Row setup by additions from the brick's first row (culling value and camera-frame
+    // start), instead of a 6x3 and a 3x3 product per row.
+    const Eigen::Vector3f c00 = volume.voxel_center(v0.x(), v0.y(), v0.z());
+    const Eigen::Matrix<float, 6, 1> f00 =
+        a_vol * (c00 + Eigen::Vector3f(row_half, 0.0f, 0.0f)) + b_vol + row_reach;
+    const Eigen::Matrix<float, 6, 1> df_y = a_vol.col(1) * h.y(), df_z = a_vol.col(2) * h.z();
+    BrickRows rows;
+    for (int i = 0; i < 3; ++i) {
+      rows.start[i] = lo_cam[i];
+      rows.edge_y[i] = edge_y[i];
+      rows.edge_z[i] = edge_z[i];
+    }
+    for (int i = 0; i < 6; ++i) {
+      rows.cull[i] = f00[i];
+      rows.cull_y[i] = df_y[i];
+      rows.cull_z[i] = df_z[i];
+    }
+    rows.count = v1.x() - v0.x();
+    rows.rows_y = v1.y() - v0.y();
+    rows.rows_z = v1.z() - v0.z();
+    rows.stride_y = static_cast<std::ptrdiff_t>(n.x());
+    rows.stride_z = static_cast<std::ptrdiff_t>(n.x()) * n.y();
+    const std::size_t first = volume.index(v0.x(), v0.y(), v0.z());
+    rows.sdf = sdf + first;
+    rows.weight = weight + first;
+    const bool touched = brick_fn(p, rows);
+    if (!touched) return;  // no row ran: the brick and its skip flags are unchanged
+    bricks.set_brick(bx, by, bz, BrickGrid::scan_brick(volume, bx, by, bz));
+    lo = lo.cwiseMin(Eigen::Vector3i(bx, by, bz));
+    hi = hi.cwiseMax(Eigen::Vector3i(bx, by, bz));
+  };
+  for (int sz = 0; sz < super_dims.z(); ++sz)
+    for (int sy = 0; sy < super_dims.y(); ++sy)
+      for (int sx = 0; sx < super_dims.x(); ++sx) {
+        const Eigen::Vector3f super_centre =
+            (Eigen::Vector3i(sx, sy, sz).cast<float>() * static_cast<float>(kS * kB) +
+             Eigen::Vector3f::Constant(0.5f * static_cast<float>(kS * kB)))
+                .cwiseProduct(h);
+        if (((a_vol * super_centre + b_vol + super_reach).array() < 0.0f).any()) continue;
+        for (int bz = sz * kS; bz < std::min((sz + 1) * kS, dims.z()); ++bz)
+          for (int by = sy * kS; by < std::min((sy + 1) * kS, dims.y()); ++by)
+            for (int bx = sx * kS; bx < std::min((sx + 1) * kS, dims.x()); ++bx) visit_brick(bx, by, bz);
       }
   if (hi.x() >= 0) bricks.refresh_skip(lo - Eigen::Vector3i::Ones(), hi);
 }

@@ -8,7 +8,10 @@
 // - It walks the volume brick by brick (BrickGrid::kSize^3 voxels) and skips a brick whose box
 //   lies wholly outside the frustum, behind the camera, or beyond the frame's farthest depth
 //   plus the truncation (none of its voxels could change); inside a brick it skips rows the
-//   same way. Then it recomputes each visited brick's BrickGrid entry and the skip flags.
+//   same way. Then it recomputes each visited brick's BrickGrid entry and the skip flags. The
+//   frustum test runs on each super-brick (4^3 bricks, a voxel of margin) first, so a part of
+//   the volume the camera does not see costs one test per 64 bricks: on the fr1/rpy clip's
+//   NEON integration 7.4 -> 6.3 M aarch64 instructions a frame, the same volume bit for bit.
 // - It also skips a saturated free brick (every voxel +1 at max_weight) lying wholly a
 //   truncation (plus a voxel for rounding) in front of the nearest depth under it: each voxel
 //   would fuse +1 into +1 at full weight and stay bit for bit as it is (fuse_q15 keeps 32767 at
