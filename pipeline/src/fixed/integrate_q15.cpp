@@ -76,17 +76,27 @@ class DepthTiles {
     th_ = tiles_for(depth_mm.height, shift_);
     std::fill(far_.begin(), far_.begin() + tw_ * th_, std::uint16_t{0});
     std::fill(near_.begin(), near_.begin() + tw_ * th_, kNone);
+    if (max_unit < min_unit) return;  // no depth is valid
+    // min_unit >= 1, so d - min_unit wraps past the range for d < min_unit: one unsigned
+    // compare tests both bounds, and the tile's loop is branch-free (the compiler vectorises it).
+    const auto low = static_cast<std::uint16_t>(min_unit);
+    const auto span = static_cast<std::uint16_t>(max_unit - min_unit);
+    const int tile = 1 << shift_;
     for (int v = 0; v < depth_mm.height; ++v) {
       const std::uint16_t* row = depth_mm.row(v);
       std::uint16_t* far = far_.data() + (v >> shift_) * tw_;
       std::uint16_t* near = near_.data() + (v >> shift_) * tw_;
-      for (int u = 0; u < depth_mm.width; ++u) {
-        const int d = row[u];
-        const bool valid = d >= min_unit && d <= max_unit;
-        std::uint16_t& f = far[u >> shift_];
-        std::uint16_t& n = near[u >> shift_];
-        f = (valid && d > f) ? static_cast<std::uint16_t>(d) : f;
-        n = (valid && d < n) ? static_cast<std::uint16_t>(d) : n;
+      for (int t = 0; t < tw_; ++t) {
+        const int u0 = t << shift_, count = std::min(tile, depth_mm.width - u0);
+        std::uint16_t f = far[t], n = near[t];
+        for (int k = 0; k < count; ++k) {
+          const std::uint16_t d = row[u0 + k];
+          const bool valid = static_cast<std::uint16_t>(d - low) <= span;
+          f = std::max(f, valid ? d : std::uint16_t{0});
+          n = std::min(n, valid ? d : kNone);
+        }
+        far[t] = f;
+        near[t] = n;
       }
     }
   }

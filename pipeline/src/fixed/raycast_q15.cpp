@@ -149,7 +149,20 @@ void normals_from_vertices(SurfaceMaps& out, SimdPath path) {
   compute_normal_map_fast(std::as_const(out.vertices).view(), out.normals.view(), path, kNormalSpacing);
   Eigen::Vector3f* vertices = out.vertices.data();
   const Eigen::Vector3f* normals = out.normals.data();
-  for (std::size_t i = 0; i < out.vertices.size(); ++i)
+  std::size_t i = 0;
+#if defined(__ARM_NEON)
+  // Four pixels a step, branch-free (invalid_point() is NaN in every coordinate); a mask only,
+  // so every path gets the same maps.
+  const float32x4_t nan = vdupq_n_f32(invalid_point().x());
+  for (; path == SimdPath::neon && i + 4 <= out.vertices.size(); i += 4) {
+    const float32x4_t nx = vld3q_f32(normals[i].data()).val[0];
+    const uint32x4_t keep = vceqq_f32(nx, nx);  // false for NaN
+    float32x4x3_t v = vld3q_f32(vertices[i].data());
+    for (int k = 0; k < 3; ++k) v.val[k] = vbslq_f32(keep, v.val[k], nan);
+    vst3q_f32(vertices[i].data(), v);
+  }
+#endif
+  for (; i < out.vertices.size(); ++i)
     if (!is_valid(normals[i])) vertices[i] = invalid_point();
 }
 
