@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
 #include <utility>
 
 #include "pipeline/fixed/maps_fast.hpp"
@@ -56,81 +59,136 @@ class TileOrder {
 };
 
 #if defined(__ARM_NEON)
+using raycast_q15_detail::LaneF;
+using raycast_q15_detail::LaneI;
 using raycast_q15_detail::LaneMath;
 using raycast_q15_detail::RaySetUp;
 
-// Lane i of s takes lane j of the set-up r, pixel (u, v), with no previous sample (restart()'s).
-inline __attribute__((always_inline)) void load_lane(Lanes& s, int i, const RaySetUp<LaneMath>& r, int j, int u,
-                                                     int v) {
-  s.t[i] = r.t0[j];
-  s.t_max[i] = r.t1[j];
-  s.dgx[i] = r.dg[0][j];
-  s.dgy[i] = r.dg[1][j];
-  s.dgz[i] = r.dg[2][j];
-  s.inv_x[i] = r.inv_dg[0][j];
-  s.inv_y[i] = r.inv_dg[1][j];
-  s.inv_z[i] = r.inv_dg[2][j];
-  s.dirx[i] = r.dir[0][j];
-  s.diry[i] = r.dir[1][j];
-  s.dirz[i] = r.dir[2][j];
-  s.u[i] = u;
-  s.v[i] = v;
-  s.previous[i] = 0;
-  s.have_previous[i] = 0;
-  s.previous_checked[i] = 0;
-  s.running[i] = -1;
+// The rays of one set-up group (Rays::set_up_group), each as three vectors of its lane's
+// fields, stored with three interleaving stores: a lane takes a ray with three loads, whatever
+// its index in the group.
+struct PendingRays {
+  float32x4_t head[4];  // t0, t1, dgx, dgy
+  float32x4_t slope[4];  // dgz, inv_x, inv_y, inv_z
+  float32x4_t tail[4];  // dirx, diry, dirz, pixel index (int32 bits)
+  unsigned marched = 0;  // bit j: ray j is to be marched
+  void store(const RaySetUp<LaneMath>& r, LaneI pixel, int count) {
+    vst4q_f32(reinterpret_cast<float*>(head), (float32x4x4_t{{(float32x4_t)r.t0, (float32x4_t)r.t1,
+                                                              (float32x4_t)r.dg[0], (float32x4_t)r.dg[1]}}));
+    vst4q_f32(reinterpret_cast<float*>(slope), (float32x4x4_t{{(float32x4_t)r.dg[2], (float32x4_t)r.inv_dg[0],
+                                                               (float32x4_t)r.inv_dg[1], (float32x4_t)r.inv_dg[2]}}));
+    vst4q_f32(reinterpret_cast<float*>(tail), (float32x4x4_t{{(float32x4_t)r.dir[0], (float32x4_t)r.dir[1],
+                                                              (float32x4_t)r.dir[2], vreinterpretq_f32_s32(pixel)}}));
+    const uint32x4_t bit = {1u, 2u, 4u, 8u};
+    marched = vaddvq_u32(vandq_u32((uint32x4_t)r.marched, bit)) & ((1u << count) - 1u);
+  }
+};
+
+// Every vertex of the map invalid, four a step.
+inline void fill_invalid(Image<Eigen::Vector3f>& vertices) {
+  float* p = vertices.data()->data();
+  std::size_t i = 0;
+  const float32x4_t nan = vdupq_n_f32(invalid_point().x());
+  for (; i + 4 <= vertices.size(); i += 4) vst1q_f32_x3(p + 3 * i, (float32x4x3_t{{nan, nan, nan}}));
+  for (; i < vertices.size(); ++i) vertices.data()[i] = invalid_point();
+}
+
+// Lane kLane of s takes ray j of p, with no previous sample (restart()'s). The lanes live in
+// memory (two groups of them are more state than there are registers), so each field is one
+// 32-bit load and one store at fixed offsets from the ray and from the lane.
+template <int kLane>
+inline __attribute__((always_inline)) void load_lane(Lanes& s, const PendingRays& p, int j) {
+  char* const lane = reinterpret_cast<char*>(&s) + 4 * kLane;
+  const char* const ray = reinterpret_cast<const char*>(&p.head[j]);
+  constexpr std::size_t kSlope = offsetof(PendingRays, slope) - offsetof(PendingRays, head);
+  constexpr std::size_t kTail = offsetof(PendingRays, tail) - offsetof(PendingRays, head);
+  const auto copy = [&](std::size_t field, std::size_t from) { std::memcpy(lane + field, ray + from, 4); };
+  const auto set = [&](std::size_t field, std::int32_t value) { std::memcpy(lane + field, &value, 4); };
+  copy(offsetof(Lanes, t), 0);
+  copy(offsetof(Lanes, t_max), 4);
+  copy(offsetof(Lanes, dgx), 8);
+  copy(offsetof(Lanes, dgy), 12);
+  copy(offsetof(Lanes, dgz), kSlope);
+  copy(offsetof(Lanes, inv_x), kSlope + 4);
+  copy(offsetof(Lanes, inv_y), kSlope + 8);
+  copy(offsetof(Lanes, inv_z), kSlope + 12);
+  copy(offsetof(Lanes, dirx), kTail);
+  copy(offsetof(Lanes, diry), kTail + 4);
+  copy(offsetof(Lanes, dirz), kTail + 8);
+  copy(offsetof(Lanes, pixel), kTail + 12);
+  set(offsetof(Lanes, previous), 0);
+  set(offsetof(Lanes, have_previous), 0);
+  set(offsetof(Lanes, previous_checked), 0);
+  set(offsetof(Lanes, running), -1);
+}
+
+// Bit i set where lane i of a mask (0 or -1 lanes) is set.
+inline __attribute__((always_inline)) unsigned lane_bits(LaneI mask) {
+  const uint32x4_t bit = {1u, 2u, 4u, 8u};
+  return vaddvq_u32(vandq_u32((uint32x4_t)mask, bit));
+}
+
+// Calls f(std::integral_constant<int, i>) for i < kLanes: lane indices as constants.
+template <class F, int... kI>
+inline __attribute__((always_inline)) void for_each_lane(F&& f, std::integer_sequence<int, kI...>) {
+  (f(std::integral_constant<int, kI>{}), ...);
+}
+template <class F>
+inline __attribute__((always_inline)) void for_each_lane(F&& f) {
+  for_each_lane(f, std::make_integer_sequence<int, raycast_q15_detail::kLanes>{});
 }
 
 // Every pixel's ray, raycast_q15_detail::kLanes at a time (raycast_q15_lanes.hpp); rays sets
-// them up and writes their pixels.
-inline void march_lanes(const LaneVolume& vol, const LaneConstants& k, int width, int height, Rays& rays) {
-  constexpr int kLanes = raycast_q15_detail::kLanes;
+// them up. The map starts invalid and a ray that hits writes its vertex (Rays::finish's
+// arithmetic, in lanes), so the pixels that miss cost nothing.
+inline void march_lanes(const LaneVolume& vol, const LaneConstants& k, int width, int height, Rays& rays,
+                        SurfaceMaps& out) {
   // Two independent groups of lanes, stepped in turn: a step waits on its own gathers, and the
   // other group's step overlaps that wait (one group alone was 35% slower than the scalar
   // interleaved march on x86).
   constexpr int kGroups = 2;
+  fill_invalid(out.vertices);
+  float* const vertices = out.vertices.data()->data();
+  const Eigen::Vector3f& origin = rays.origin();
   TileOrder order(width, height);
   Lanes s[kGroups] = {};
-  // Rays are set up a group of pixels at a time (Rays::set_up_group) and handed out to lanes one
-  // by one, straight from the set-up's vectors.
-  RaySetUp<LaneMath> pending;
-  int pending_u0 = 0, pending_v = 0, pending_count = 0, pending_next = 0;
-  // Lane i of `lanes` takes the next ray that needs marching; false when the pixels are used up.
-  const auto refill = [&](Lanes& lanes, int i) {
-    for (;;) {
-      if (pending_next == pending_count) {
-        if (!order.next(pending_u0, pending_v, pending_count)) return false;
-        pending_next = 0;
-        if (!rays.set_up_group(pending_u0, pending_v, pending_count, pending)) {
-          for (int j = 0; j < pending_count; ++j) rays.finish_miss(pending_u0 + j, pending_v);
-          pending_next = pending_count;
-          continue;
-        }
-      }
-      const int j = pending_next++;
-      if (pending.marched[j]) {
-        load_lane(lanes, i, pending, j, pending_u0 + j, pending_v);
-        return true;
-      }
-      rays.finish_miss(pending_u0 + j, pending_v);
+  PendingRays pending;
+  const LaneI column = {0, 1, 2, 3};
+  // Lane kLane of `lanes` takes the next ray that needs marching; false when the pixels are
+  // used up.
+  const auto refill = [&](Lanes& lanes, auto lane) {
+    while (pending.marched == 0) {
+      int u0 = 0, v = 0, count = 0;
+      if (!order.next(u0, v, count)) return false;
+      RaySetUp<LaneMath> r;
+      if (rays.set_up_group(u0, v, count, r)) pending.store(r, v * width + u0 + column, count);
     }
+    const int j = __builtin_ctz(pending.marched);
+    pending.marched &= pending.marched - 1;
+    load_lane<decltype(lane)::value>(lanes, pending, j);
+    return true;
   };
-  // Lanes of a group whose ray ended: the pixel is written and the lane takes the next ray.
+  // Lanes of a group whose ray ended: a hit writes its vertex, and the lane takes the next ray.
   const auto retire = [&](Lanes& lanes) {
-#pragma GCC unroll 4
-    for (int i = 0; i < kLanes; ++i) {
-      if (!(lanes.hit[i] | lanes.miss[i])) continue;
-      rays.finish(lanes.u[i], lanes.v[i], lanes.hit[i] != 0, lanes.t_hit[i],
-                  Eigen::Vector3f(lanes.dirx[i], lanes.diry[i], lanes.dirz[i]));
+    const unsigned ended = lane_bits(lanes.hit | lanes.miss), hit = lane_bits(lanes.hit);
+    const LaneF x = origin.x() + lanes.t_hit * lanes.dirx, y = origin.y() + lanes.t_hit * lanes.diry,
+                z = origin.z() + lanes.t_hit * lanes.dirz;
+    for_each_lane([&](auto lane) {
+      constexpr int i = decltype(lane)::value;
+      if (!(ended & (1u << i))) return;
+      if (hit & (1u << i)) {
+        float* p = vertices + 3 * static_cast<std::ptrdiff_t>(lanes.pixel[i]);
+        p[0] = x[i];
+        p[1] = y[i];
+        p[2] = z[i];
+      }
       lanes.running[i] = 0;
-      refill(lanes, i);
-    }
+      refill(lanes, lane);
+    });
   };
-  for (int g = 0; g < kGroups; ++g)
-#pragma GCC unroll 4
-    for (int i = 0; i < kLanes; ++i) refill(s[g], i);
+  for (int g = 0; g < kGroups; ++g) for_each_lane([&](auto lane) { refill(s[g], lane); });
   for (;;) {
-    raycast_q15_detail::LaneI running{};
+    LaneI running{};
     for (int g = 0; g < kGroups; ++g) running |= s[g].running;
     if (!raycast_q15_detail::any(running)) break;
     for (int g = 0; g < kGroups; ++g) raycast_q15_detail::step_lanes(vol, k, s[g]);
@@ -186,7 +244,7 @@ RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, c
     const LaneVolume lane_volume(volume, bricks);
     const Eigen::Vector3f& g0 = rays.grid_origin();
     const LaneConstants k{g0.x(), g0.y(), g0.z(), mp.far_step, mp.near_step, mp.nudge};
-    march_lanes(lane_volume, k, out.width(), out.height(), rays);
+    march_lanes(lane_volume, k, out.width(), out.height(), rays, out);
     normals_from_vertices(out, path);
     return stats;
   }

@@ -107,8 +107,8 @@ struct Lanes {
   LaneI previous, previous_base;
   LaneI have_previous, previous_checked, running;
   LaneI hit, miss;  // set by step_lanes() for the lanes whose ray ended
-  // Cold: each lane's pixel and direction, for writing it when its ray ends.
-  LaneI u, v;
+  // Cold: each lane's pixel (index in the map) and direction, for its vertex when its ray ends.
+  LaneI pixel;
   LaneF dirx, diry, dirz;
 };
 

@@ -100,6 +100,7 @@ class Rays {
 
   const Volume& volume() const { return vol_; }
   const Eigen::Vector3f& grid_origin() const { return g0_; }
+  const Eigen::Vector3f& origin() const { return origin_; }
   RaycastQ15Stats& stats() { return stats_; }
 
   // Sets up pixel (u, v)'s ray; kMiss when it misses the box or the depth range.

@@ -32,13 +32,23 @@ typedef std::int32_t LaneI __attribute__((vector_size(4 * kLanes)));
 typedef std::uint64_t LaneBits __attribute__((vector_size(4 * kLanes)));
 
 inline __attribute__((always_inline)) bool any(LaneI mask) {
+#if defined(__ARM_NEON)
+  return vmaxvq_u32(vreinterpretq_u32_s32(mask)) != 0;  // one reduction, one move
+#else
   const LaneBits bits = __builtin_bit_cast(LaneBits, mask);
   return (bits[0] | bits[1]) != 0;
+#endif
 }
 inline __attribute__((always_inline)) LaneI broadcast(std::int32_t x) { return LaneI{} + x; }
 // lerp_q12 per lane.
 inline __attribute__((always_inline)) LaneI lerp_lanes(LaneI a, LaneI b, LaneI f) {
+#if defined(__ARM_NEON)
+  // SRSRA adds 2^11, shifts and accumulates in one instruction: the same bits, as (b - a) * f
+  // stays below 2^28 in magnitude.
+  return vrsraq_n_s32(a, vmulq_s32(vsubq_s32(b, a), f), kFracBits);
+#else
   return a + (((b - a) * f + (1 << (kFracBits - 1))) >> kFracBits);
+#endif
 }
 // Words that each hold two voxels (x, x + 1) of a row, voxel x in the low half: voxel x's
 // lane and voxel x + 1's, sign-extended.
