@@ -59,6 +59,7 @@ class TileOrder {
 };
 
 #if defined(__ARM_NEON)
+using raycast_q15_detail::for_each_lane;
 using raycast_q15_detail::LaneF;
 using raycast_q15_detail::LaneI;
 using raycast_q15_detail::LaneMath;
@@ -126,16 +127,6 @@ inline __attribute__((always_inline)) void load_lane(Lanes& s, const PendingRays
 inline __attribute__((always_inline)) unsigned lane_bits(LaneI mask) {
   const uint32x4_t bit = {1u, 2u, 4u, 8u};
   return vaddvq_u32(vandq_u32((uint32x4_t)mask, bit));
-}
-
-// Calls f(std::integral_constant<int, i>) for i < kLanes: lane indices as constants.
-template <class F, int... kI>
-inline __attribute__((always_inline)) void for_each_lane(F&& f, std::integer_sequence<int, kI...>) {
-  (f(std::integral_constant<int, kI>{}), ...);
-}
-template <class F>
-inline __attribute__((always_inline)) void for_each_lane(F&& f) {
-  for_each_lane(f, std::make_integer_sequence<int, raycast_q15_detail::kLanes>{});
 }
 
 // Every pixel's ray, raycast_q15_detail::kLanes at a time (raycast_q15_lanes.hpp); rays sets

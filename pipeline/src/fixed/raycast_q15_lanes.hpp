@@ -57,9 +57,28 @@ struct LaneVolume {
     return out;
   }
   // The four rows of each lane's cell (y, z), (y + 1, z), (y, z + 1), (y + 1, z + 1), each as
-  // its two voxels (x, x + 1) in one int32 word, voxel x in the low half: one pointer per lane,
-  // the rows at fixed offsets from it.
+  // its two voxels (x, x + 1) in one int32 word, voxel x in the low half.
   inline __attribute__((always_inline)) void gather_rows(LaneI base, LaneI rows[4]) const {
+#if defined(__aarch64__)
+    int32x4_t r0 = vdupq_n_s32(0), r1 = r0, r2 = r0, r3 = r0;
+    const std::ptrdiff_t down = 2 * static_cast<std::ptrdiff_t>(nx);                  // bytes: row y to y + 1
+    const std::ptrdiff_t back = 2 * (static_cast<std::ptrdiff_t>(sz) - nx);           // row y + 1 to (y, z + 1)
+    for_each_lane([&](auto lane) {
+      const char* p = reinterpret_cast<const char*>(sdf + base[decltype(lane)::value]);
+      // Each row straight into its lane, the pointer stepping to the next row as it loads: four
+      // instructions a lane. The volume is not written while rays march, so no memory clobber.
+      asm("ld1 {%[r0].s}[%c[i]], [%[p]], %[down]\n\t"
+          "ld1 {%[r1].s}[%c[i]], [%[p]], %[back]\n\t"
+          "ld1 {%[r2].s}[%c[i]], [%[p]], %[down]\n\t"
+          "ld1 {%[r3].s}[%c[i]], [%[p]]"
+          : [r0] "+w"(r0), [r1] "+w"(r1), [r2] "+w"(r2), [r3] "+w"(r3), [p] "+r"(p)
+          : [i] "i"(decltype(lane)::value), [down] "r"(down), [back] "r"(back));
+    });
+    rows[0] = (LaneI)r0;
+    rows[1] = (LaneI)r1;
+    rows[2] = (LaneI)r2;
+    rows[3] = (LaneI)r3;
+#else
     const std::ptrdiff_t offsets[4] = {0, 2 * static_cast<std::ptrdiff_t>(nx), 2 * static_cast<std::ptrdiff_t>(sz),
                                        2 * (static_cast<std::ptrdiff_t>(sz) + nx)};  // bytes
     for (int i = 0; i < kLanes; ++i) {
@@ -73,9 +92,31 @@ struct LaneVolume {
         rows[r][i] = pair;
       }
     }
+#endif
   }
   // Volume::observed_at for each lane's cell base: all eight corner weights non-zero.
   inline __attribute__((always_inline)) LaneI observed(LaneI base) const {
+#if defined(__aarch64__)
+    // Lane i's four rows of two weights go to halfwords 4 (i % 2) + r of half i / 2, as gather_rows
+    // loads them; lane i is then observed when its 8 bytes, one 64-bit element, hold no zero.
+    uint16x8_t half[2] = {vdupq_n_u16(0), vdupq_n_u16(0)};
+    const std::ptrdiff_t down = nx, back = static_cast<std::ptrdiff_t>(sz) - nx;  // bytes
+    for_each_lane([&](auto lane) {
+      constexpr int i = decltype(lane)::value, h = 4 * (i % 2);
+      const std::uint8_t* p = weight + base[i];
+      asm("ld1 {%[w].h}[%c[h0]], [%[p]], %[down]\n\t"
+          "ld1 {%[w].h}[%c[h1]], [%[p]], %[back]\n\t"
+          "ld1 {%[w].h}[%c[h2]], [%[p]], %[down]\n\t"
+          "ld1 {%[w].h}[%c[h3]], [%[p]]"
+          : [w] "+w"(half[i / 2]), [p] "+r"(p)
+          : [h0] "i"(h), [h1] "i"(h + 1), [h2] "i"(h + 2), [h3] "i"(h + 3), [down] "r"(down), [back] "r"(back));
+    });
+    const uint8x16_t zero_lo = vceqzq_u8(vreinterpretq_u8_u16(half[0]));
+    const uint8x16_t zero_hi = vceqzq_u8(vreinterpretq_u8_u16(half[1]));
+    const uint64x2_t unseen_lo = vtstq_u64(vreinterpretq_u64_u8(zero_lo), vreinterpretq_u64_u8(zero_lo));
+    const uint64x2_t unseen_hi = vtstq_u64(vreinterpretq_u64_u8(zero_hi), vreinterpretq_u64_u8(zero_hi));
+    return (LaneI)vmvnq_u32(vuzp1q_u32(vreinterpretq_u32_u64(unseen_lo), vreinterpretq_u32_u64(unseen_hi)));
+#else
     LaneI all = broadcast(-1);
     const std::int32_t rows[4] = {0, nx, sz, sz + nx};
     for (int r = 0; r < 4; ++r) {
@@ -88,6 +129,7 @@ struct LaneVolume {
       all &= ((pair & 0xff) != 0) & ((pair & 0xff00) != 0);
     }
     return all;
+#endif
   }
 };
 

@@ -4,6 +4,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <type_traits>
+#include <utility>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -30,6 +32,16 @@ constexpr int kLanes = 4;
 typedef float LaneF __attribute__((vector_size(4 * kLanes)));
 typedef std::int32_t LaneI __attribute__((vector_size(4 * kLanes)));
 typedef std::uint64_t LaneBits __attribute__((vector_size(4 * kLanes)));
+
+// Calls f(std::integral_constant<int, i>) for i < kLanes: lane indices as constants.
+template <class F, int... kI>
+inline __attribute__((always_inline)) void for_each_lane(F&& f, std::integer_sequence<int, kI...>) {
+  (f(std::integral_constant<int, kI>{}), ...);
+}
+template <class F>
+inline __attribute__((always_inline)) void for_each_lane(F&& f) {
+  for_each_lane(f, std::make_integer_sequence<int, kLanes>{});
+}
 
 inline __attribute__((always_inline)) bool any(LaneI mask) {
 #if defined(__ARM_NEON)
