@@ -253,6 +253,11 @@ TrackResult IcpFast::track(const MapPyramid& frame, const MapPyramid& model, con
   }
 
   Pose T = T_volume_from_cam_guess;
+  // The finest level's sums from an iteration whose increment was below converged_increment: the
+  // pose it leaves differs by less than that, so these sums judge it and no further pass is made
+  // (as KinectFusion and InfiniTAM judge by the last iteration's residuals).
+  IcpSums converged_sums;
+  bool converged_at_finest = false;
   for (int level = MapPyramid::kLevels - 1; level >= 0; --level) {
     const std::size_t l = static_cast<std::size_t>(level);
     const Intrinsics K_level = K.scaled(std::pow(0.5f, static_cast<float>(level)));
@@ -281,12 +286,20 @@ TrackResult IcpFast::track(const MapPyramid& frame, const MapPyramid& model, con
         return result;
       }
       T = apply_increment(x, T);
-      if (x.head<3>().norm() < config.converged_increment && x.tail<3>().norm() < config.converged_increment) break;
+      if (x.head<3>().norm() < config.converged_increment && x.tail<3>().norm() < config.converged_increment) {
+        if (level == 0) {
+          converged_sums = sums;
+          converged_at_finest = true;
+        }
+        break;
+      }
     }
   }
   // Judge the final pose by the residual it leaves at the finest level.
   const IcpModelView view0 = model_view(model.levels[0]);
-  const IcpSums last = reduce(points_[0], view0, make_icp_step(T, T_model_cam_from_volume, K, view0, config), false);
+  const IcpSums last = converged_at_finest
+                           ? converged_sums
+                           : reduce(points_[0], view0, make_icp_step(T, T_model_cam_from_volume, K, view0, config), false);
   result.T_volume_from_cam = T;
   result.inliers = last.inliers;
   result.valid_pixels = valid_level0;

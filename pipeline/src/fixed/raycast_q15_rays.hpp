@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <type_traits>
 
 #include <Eigen/Core>
@@ -162,16 +163,30 @@ class Rays {
       stats_.no_depth_in_tile += count;  // nor has any of these pixels
       return false;
     }
-    for (int i = 0; i < kLanes; ++i) {
-      const int column = u0 + std::min(i, count - 1);
-      u[i] = static_cast<float>(column);
-      if (hint_ == nullptr) continue;
-      const std::uint16_t units = hint_[static_cast<std::size_t>(v) * hint_stride_ + column];
-      near_units[i] = units != 0 ? units : tile_near;
-      far_units[i] = units != 0 ? units : tile_far;
+    static_assert(kLanes == 4, "the lane constants below are written out for 4 lanes");
+    if (count == kLanes) {  // the usual case: the row's depths as one vector
+      u = static_cast<float>(u0) + LaneF{0.0f, 1.0f, 2.0f, 3.0f};
+      if (hint_ != nullptr) {
+        LaneU16 units;
+        std::memcpy(&units, hint_ + static_cast<std::size_t>(v) * hint_stride_ + u0, sizeof(units));
+        const LaneI measured = __builtin_convertvector(units, LaneI) != 0;
+        const LaneF depth = __builtin_convertvector(units, LaneF);
+        near_units = measured ? depth : static_cast<float>(tile_near);
+        far_units = measured ? depth : static_cast<float>(tile_far);
+      }
+    } else {
+      for (int i = 0; i < kLanes; ++i) {
+        const int column = u0 + std::min(i, count - 1);
+        u[i] = static_cast<float>(column);
+        if (hint_ == nullptr) continue;
+        const std::uint16_t units = hint_[static_cast<std::size_t>(v) * hint_stride_ + column];
+        near_units[i] = units != 0 ? units : tile_near;
+        far_units[i] = units != 0 ? units : tile_far;
+      }
     }
     r = set_up<LaneMath>(u, row_direction(v), lo, hi, near_units, far_units);
-    for (int i = 0; i < count; ++i) stats_.hinted += r.hinted[i] != 0 ? 1 : 0;
+    const LaneI hinted = r.hinted & (LaneI{0, 1, 2, 3} < count);
+    stats_.hinted += static_cast<int>(-(hinted[0] + hinted[1] + hinted[2] + hinted[3]));  // masks are -1
     return true;
   }
 

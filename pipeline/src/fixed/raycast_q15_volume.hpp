@@ -32,6 +32,7 @@ constexpr int kLanes = 4;
 typedef float LaneF __attribute__((vector_size(4 * kLanes)));
 typedef std::int32_t LaneI __attribute__((vector_size(4 * kLanes)));
 typedef std::uint64_t LaneBits __attribute__((vector_size(4 * kLanes)));
+typedef std::uint16_t LaneU16 __attribute__((vector_size(2 * kLanes)));
 
 // Calls f(std::integral_constant<int, i>) for i < kLanes: lane indices as constants.
 template <class F, int... kI>

@@ -106,7 +106,9 @@ IcpStep make_icp_step(const Pose& T_volume_from_cam, const Pose& T_model_cam_fro
 bool icp_fast_row(const IcpPoints& points, int i, const IcpModelView& model, const IcpStep& step, IcpFastRow& row);
 
 // Correspondence search and reduction over all points. normal_equations = false fills only
-// inliers and residual_sq (the final verdict pass). A path this CPU lacks runs the scalar body.
+// inliers and residual_sq (the final verdict pass, which IcpFast::track makes only when the
+// finest level did not converge: otherwise its last iteration's sums judge the pose). A path this
+// CPU lacks runs the scalar body.
 IcpSums icp_reduce_f32(SimdPath path, const IcpPoints& points, const IcpModelView& model, const IcpStep& step,
                        bool normal_equations = true);
 
