@@ -60,7 +60,10 @@ struct LaneVolume {
   // its two voxels (x, x + 1) in one int32 word, voxel x in the low half.
   inline __attribute__((always_inline)) void gather_rows(LaneI base, LaneI rows[4]) const {
 #if defined(__aarch64__)
-    int32x4_t r0 = vdupq_n_s32(0), r1 = r0, r2 = r0, r3 = r0;
+    // Every lane of the four rows is loaded below: the empty asm gives them their registers
+    // without an instruction to clear them first.
+    int32x4_t r0, r1, r2, r3;
+    asm("" : "=w"(r0), "=w"(r1), "=w"(r2), "=w"(r3));
     const std::ptrdiff_t down = 2 * static_cast<std::ptrdiff_t>(nx);                  // bytes: row y to y + 1
     const std::ptrdiff_t back = 2 * (static_cast<std::ptrdiff_t>(sz) - nx);           // row y + 1 to (y, z + 1)
     for_each_lane([&](auto lane) {
@@ -99,7 +102,8 @@ struct LaneVolume {
 #if defined(__aarch64__)
     // Lane i's four rows of two weights go to halfwords 4 (i % 2) + r of half i / 2, as gather_rows
     // loads them; lane i is then observed when its 8 bytes, one 64-bit element, hold no zero.
-    uint16x8_t half[2] = {vdupq_n_u16(0), vdupq_n_u16(0)};
+    uint16x8_t half[2];  // every halfword loaded below (as gather_rows' rows)
+    asm("" : "=w"(half[0]), "=w"(half[1]));
     const std::ptrdiff_t down = nx, back = static_cast<std::ptrdiff_t>(sz) - nx;  // bytes
     for_each_lane([&](auto lane) {
       constexpr int i = decltype(lane)::value, h = 4 * (i % 2);
@@ -163,7 +167,7 @@ struct LaneConstants {
 inline __attribute__((always_inline)) LaneF block_exit_lanes(const Lanes& s, const LaneConstants& k, LaneI cx,
                                                              LaneI cy, LaneI cz, LaneI super) {
   constexpr int kBrick = BrickGrid::kSize, kSuper = BrickGrid::kSize << BrickGrid::kSuperShift;
-  const LaneI size = super ? broadcast(kSuper) : broadcast(kBrick);
+  const LaneI size = pick(super, broadcast(kSuper), broadcast(kBrick));
   const LaneI low = ~(size - 1);  // (c >> shift) * size for c >= 0
   const LaneF ex = __builtin_convertvector(s.dgx > 0.0f ? (cx & low) + size : (cx & low), LaneF);
   const LaneF ey = __builtin_convertvector(s.dgy > 0.0f ? (cy & low) + size : (cy & low), LaneF);
@@ -187,7 +191,7 @@ inline __attribute__((always_inline)) void step_lanes(const LaneVolume& vol, con
   LaneI f = LaneI{}, base = LaneI{};
   LaneI hit = LaneI{};
   if (any(inside)) {
-    const LaneF px = inside ? gx : 0.0f, py = inside ? gy : 0.0f, pz = inside ? gz : 0.0f;
+    const LaneF px = pick(inside, gx, LaneF{}), py = pick(inside, gy, LaneF{}), pz = pick(inside, gz, LaneF{});
     const LaneI cx = __builtin_convertvector(px, LaneI), cy = __builtin_convertvector(py, LaneI),
                 cz = __builtin_convertvector(pz, LaneI);
     const LaneI fx = __builtin_convertvector((px - __builtin_convertvector(cx, LaneF)) * kFracScale, LaneI);
@@ -202,15 +206,15 @@ inline __attribute__((always_inline)) void step_lanes(const LaneVolume& vol, con
       const LaneI jump = skip & ~after_negative;
       const LaneI super_brick =
           ((cz >> kSuperShift) * vol.sy + (cy >> kSuperShift)) * vol.sx + (cx >> kSuperShift);
-      const LaneI super = LaneVolume::gather_u8(vol.super_skip, jump ? super_brick : 0) != 0;
+      const LaneI super = LaneVolume::gather_u8(vol.super_skip, pick(jump, super_brick, LaneI{})) != 0;
       const LaneF exit = block_exit_lanes(s, k, cx, cy, cz, super);
       const LaneF nudged = s.t + k.nudge;
-      t_next = jump ? (exit < nudged ? nudged : exit) : t_next;
+      t_next = pick(jump, exit < nudged ? nudged : exit, t_next);
       s.have_previous &= ~jump;
     }
     const LaneI sampled = inside & ~skip;
     if (any(sampled)) {
-      base = sampled ? (cz * vol.ny + cy) * vol.nx + cx : 0;
+      base = pick(sampled, (cz * vol.ny + cy) * vol.nx + cx, LaneI{});
       f = sample_lanes(vol, base, fx, fy, fz);
       const LaneI negative = sampled & (f <= 0), positive = sampled & ~negative;
       const LaneI behind = positive & after_negative;  // left a surface from behind, if observed
@@ -224,22 +228,22 @@ inline __attribute__((always_inline)) void step_lanes(const LaneVolume& vol, con
       far |= (negative & ~observed) | (behind & ~observed);
       const LaneI keep_negative = negative & observed & ~hit, keep_positive = positive & ~behind;
       update = keep_negative | keep_positive;
-      s.previous_checked = keep_negative ? -1 : (keep_positive ? 0 : s.previous_checked);
+      s.previous_checked = pick(keep_negative, broadcast(-1), pick(keep_positive, LaneI{}, s.previous_checked));
       if (any(hit)) {
         const LaneF ff = __builtin_convertvector(f, LaneF);
-        const LaneF fd = __builtin_convertvector(hit ? f - s.previous : -1, LaneF);
-        s.t_hit = hit ? s.t - (s.t - s.t_previous) * ff / fd : s.t_hit;
+        const LaneF fd = __builtin_convertvector(pick(hit, f - s.previous, broadcast(-1)), LaneF);
+        s.t_hit = pick(hit, s.t - (s.t - s.t_previous) * ff / fd, s.t_hit);
       }
     }
   }
   const LaneF magnitude = __builtin_convertvector(f < 0 ? -f : f, LaneF) * kInvRaw * k.far_step;
   const LaneF band_step = k.near_step < magnitude ? magnitude : k.near_step;  // std::max(near, magnitude)
-  t_next = update ? s.t + band_step : t_next;
-  t_next = far ? s.t + k.far_step : t_next;
-  s.t_previous = update ? s.t : s.t_previous;
-  s.previous = update ? f : s.previous;
-  s.previous_base = update ? base : s.previous_base;
-  s.have_previous = update ? -1 : (far ? 0 : s.have_previous);
+  t_next = pick(update, s.t + band_step, t_next);
+  t_next = pick(far, s.t + k.far_step, t_next);
+  s.t_previous = pick(update, s.t, s.t_previous);
+  s.previous = pick(update, f, s.previous);
+  s.previous_base = pick(update, base, s.previous_base);
+  s.have_previous = pick(update, broadcast(-1), pick(far, LaneI{}, s.have_previous));
   s.t = t_next;
   s.hit = hit;
   s.miss = miss;

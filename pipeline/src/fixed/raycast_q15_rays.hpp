@@ -35,7 +35,7 @@ struct ScalarMath {
 struct LaneMath {
   using F = LaneF;
   using M = LaneI;
-  static LaneF select(LaneI m, LaneF a, LaneF b) { return m ? a : b; }
+  static LaneF select(LaneI m, LaneF a, LaneF b) { return pick(m, a, b); }
   static LaneF abs(LaneF x) { return __builtin_bit_cast(LaneF, __builtin_bit_cast(LaneI, x) & 0x7fffffff); }
   static LaneF sqrt(LaneF x) {
 #if defined(__ARM_NEON)

@@ -44,6 +44,23 @@ inline __attribute__((always_inline)) void for_each_lane(F&& f) {
   for_each_lane(f, std::make_integer_sequence<int, kLanes>{});
 }
 
+// m ? a : b for masks of 0 or -1 lanes: one BSL on NEON, where GCC would otherwise spell the
+// select as AND, BIC and ORR.
+inline __attribute__((always_inline)) LaneF pick(LaneI m, LaneF a, LaneF b) {
+#if defined(__ARM_NEON)
+  return (LaneF)vbslq_f32((uint32x4_t)m, (float32x4_t)a, (float32x4_t)b);
+#else
+  return m ? a : b;
+#endif
+}
+inline __attribute__((always_inline)) LaneI pick(LaneI m, LaneI a, LaneI b) {
+#if defined(__ARM_NEON)
+  return (LaneI)vbslq_s32((uint32x4_t)m, (int32x4_t)a, (int32x4_t)b);
+#else
+  return m ? a : b;
+#endif
+}
+
 inline __attribute__((always_inline)) bool any(LaneI mask) {
 #if defined(__ARM_NEON)
   return vmaxvq_u32(vreinterpretq_u32_s32(mask)) != 0;  // one reduction, one move
