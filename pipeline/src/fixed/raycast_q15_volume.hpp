@@ -46,20 +46,19 @@ inline __attribute__((always_inline)) void for_each_lane(F&& f) {
 
 // m ? a : b for masks of 0 or -1 lanes: one BSL on NEON, where GCC would otherwise spell the
 // select as AND, BIC and ORR.
-inline __attribute__((always_inline)) LaneF pick(LaneI m, LaneF a, LaneF b) {
 #if defined(__ARM_NEON)
+inline __attribute__((always_inline)) LaneF pick(LaneI m, LaneF a, LaneF b) {
   return (LaneF)vbslq_f32((uint32x4_t)m, (float32x4_t)a, (float32x4_t)b);
-#else
-  return m ? a : b;
-#endif
 }
 inline __attribute__((always_inline)) LaneI pick(LaneI m, LaneI a, LaneI b) {
-#if defined(__ARM_NEON)
   return (LaneI)vbslq_s32((uint32x4_t)m, (int32x4_t)a, (int32x4_t)b);
-#else
-  return m ? a : b;
-#endif
 }
+#else
+template <class V>
+inline V pick(LaneI m, V a, V b) {
+  return m ? a : b;
+}
+#endif
 
 inline __attribute__((always_inline)) bool any(LaneI mask) {
 #if defined(__ARM_NEON)
