@@ -497,8 +497,9 @@ TEST_P(FixedRaycastPath, MatchesScalarWithHintsHolesAndUnobservedCorners) {
     for (int u = 8; u < 16; ++u) mm.at(u, v) = 0;
   const RayDepthHint hint{mm.view(), 0.001f};
   const PathPair maps = raycast_scalar_and(path, volume, bricks, model.K, model.T_volume_from_cam(2), &hint);
+  // The moved hints leave gaps, and the gaps' neighbours lose their normals.
   EXPECT_GT(identical_hits(maps.scalar, maps.simd, "hinted, unobserved corners"),
-            static_cast<int>(maps.scalar.vertices.size()) / 8);  // the moved hints leave gaps: their neighbours lose normals
+            static_cast<int>(maps.scalar.vertices.size()) / 8);
   const RaycastQ15Stats& want = maps.scalar_stats;
   const RaycastQ15Stats& got = maps.simd_stats;
   EXPECT_GT(want.hinted, static_cast<int>(maps.scalar.vertices.size()) / 2);

@@ -299,7 +299,8 @@ TrackResult IcpFast::track(const MapPyramid& frame, const MapPyramid& model, con
   const IcpModelView view0 = model_view(model.levels[0]);
   const IcpSums last = converged_at_finest
                            ? converged_sums
-                           : reduce(points_[0], view0, make_icp_step(T, T_model_cam_from_volume, K, view0, config), false);
+                           : reduce(points_[0], view0, make_icp_step(T, T_model_cam_from_volume, K, view0, config),
+                                    false);
   result.T_volume_from_cam = T;
   result.inliers = last.inliers;
   result.valid_pixels = valid_level0;

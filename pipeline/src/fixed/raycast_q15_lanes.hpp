@@ -3,7 +3,8 @@
 // running advance()'s state machine (raycast_q15_march.hpp) with the same arithmetic in the
 // same order, so that every ray takes the scalar path's samples and hits, bit for bit. A lane
 // whose ray ends takes the next pixel at once (rays do not wait for the slowest of a group), so
-// the lanes stay busy. The per-ray work (set-up, the vertex) is Rays' (raycast_q15_rays.hpp).
+// the lanes stay busy. The rays are set up by Rays (raycast_q15_rays.hpp); march_lanes
+// (raycast_q15.cpp) hands them to lanes and writes the hits' vertices.
 // Private to the kernel. Written with GCC/Clang vector extensions (a gather is one load
 // per lane), so it also compiles for x86, where it was measured and not taken: with SSE4.1 or
 // AVX2 it ran 19% fewer instructions but took 15-35% longer than the scalar interleaved march

@@ -190,15 +190,11 @@ class Rays {
     return true;
   }
 
-  // Writes m's pixel's vertex: where it hit, invalid otherwise (the normals come after the
-  // march, from the vertices).
-  void finish(const March& m) { finish(m.u, m.v, m.state == March::kHit, m.t_hit, m.dir); }
-  // The same for the ray of pixel (u, v) with direction dir that hit at t_hit.
-  void finish(int u, int v, bool hit, float t_hit, const Eigen::Vector3f& dir) {
-    out_.vertices.at(u, v) = hit ? Eigen::Vector3f(origin_ + t_hit * dir) : invalid_point();
+  // Writes m's pixel's vertex: origin() + t_hit * dir where it hit (the NEON lanes form the
+  // same in vectors), invalid otherwise; the normals come after the march, from the vertices.
+  void finish(const March& m) {
+    out_.vertices.at(m.u, m.v) = m.state == March::kHit ? Eigen::Vector3f(origin_ + m.t_hit * m.dir) : invalid_point();
   }
-  // Pixel (u, v) invalid.
-  void finish_miss(int u, int v) { out_.vertices.at(u, v) = invalid_point(); }
 
  private:
   // The y of the camera ray through row v (at depth 1).

@@ -62,8 +62,9 @@
 // Differences from raycast(), besides the normals and the hint: after a skip the samples sit
 // elsewhere along the ray, so hits move by a small fraction of a voxel (linear refinement of a
 // near-linear field); a ray that enters a skippable brick right after a negative sample ends
-// there (raycast() ends at its next valid positive sample). The bricks must be current: integrate with tsdf_integrate_q15, or call
-// BrickGrid::rebuild() after changing the volume any other way.
+// there (raycast() ends at its next valid positive sample). The bricks must be current:
+// integrate with tsdf_integrate_q15, or call BrickGrid::rebuild() after changing the volume any
+// other way.
 //
 // Overflow behaviour: interpolation works on raw int16 values in int32: a lerp forms
 // (b - a) * f with |b - a| <= 65534 and f < 2^12, below 2^28, and its result stays between a and
