@@ -440,6 +440,29 @@ TEST_P(FixedRaycastPath, MatchesScalarAtImageWidthsAroundTheVectorWidth) {
     const int min_hits = width >= 7 ? 1 : 0;
     const PathPair maps = raycast_scalar_and(path, volume, bricks, K, model.T_volume_from_cam(1));
     EXPECT_GE(identical_hits(maps.scalar, maps.simd, "width " + std::to_string(width)), min_hits);
+    // With a depth hint, so that a group narrower than the vector reads its hints lane by lane
+    // and the others as one vector: the hits' mean depth give or take 2 mm at every pixel but
+    // every third (those take their tile's window, from its nearest to its farthest hint).
+    double depth_sum = 0.0;
+    int depths = 0;
+    const Pose cam_from_volume = model.T_volume_from_cam(1).inverse();
+    for (std::size_t i = 0; i < maps.scalar.vertices.size(); ++i) {
+      const Eigen::Vector3f& p = maps.scalar.vertices.data()[i];
+      if (!is_valid(p)) continue;
+      depth_sum += (cam_from_volume * p.cast<double>()).z();
+      ++depths;
+    }
+    if (depths > 0) {
+      DepthImage hint_mm(width, K.height, 0);
+      for (int i = 0; i < width * K.height; ++i)
+        if (i % 3 != 0)
+          hint_mm.data()[i] = static_cast<std::uint16_t>(std::lround(1000.0 * depth_sum / depths) + (i % 5 - 2));
+      const RayDepthHint hint{hint_mm.view(), 0.001f};
+      const PathPair hinted = raycast_scalar_and(path, volume, bricks, K, model.T_volume_from_cam(1), &hint);
+      EXPECT_GE(identical_hits(hinted.scalar, hinted.simd, "hinted, width " + std::to_string(width)), 1);
+      EXPECT_EQ(hinted.simd_stats.hinted, hinted.scalar_stats.hinted);
+      EXPECT_EQ(hinted.scalar_stats.hinted, width * K.height);  // every pixel, a hint or its tile's
+    }
     // An axis-aligned camera whose column 2 and row 3 rays have no x or y slope at all (the
     // rays parallel to a box face).
     K.cx = 2.0f;

@@ -295,7 +295,8 @@ TrackResult IcpFast::track(const MapPyramid& frame, const MapPyramid& model, con
       }
     }
   }
-  // Judge the final pose by the residual it leaves at the finest level.
+  // Judge the final pose by the residual it leaves at the finest level: the converged
+  // iteration's (at a pose less than converged_increment from it), or one more pass.
   const IcpModelView view0 = model_view(model.levels[0]);
   const IcpSums last = converged_at_finest
                            ? converged_sums

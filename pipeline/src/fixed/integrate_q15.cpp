@@ -77,8 +77,9 @@ class DepthTiles {
     std::fill(far_.begin(), far_.begin() + tw_ * th_, std::uint16_t{0});
     std::fill(near_.begin(), near_.begin() + tw_ * th_, kNone);
     if (max_unit < min_unit) return;  // no depth is valid
-    // min_unit >= 1, so d - min_unit wraps past the range for d < min_unit: one unsigned
-    // compare tests both bounds, and the tile's loop is branch-free (the compiler vectorises it).
+    // d - min_unit wraps past the span for d < min_unit, so one unsigned compare tests both
+    // bounds (and min_unit >= 1 keeps out d = 0, no depth); the tile's loop is branch-free and the
+    // compiler vectorises it.
     const auto low = static_cast<std::uint16_t>(min_unit);
     const auto span = static_cast<std::uint16_t>(max_unit - min_unit);
     const int tile = 1 << shift_;

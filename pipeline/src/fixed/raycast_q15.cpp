@@ -131,7 +131,8 @@ inline __attribute__((always_inline)) unsigned lane_bits(LaneI mask) {
 
 // Every pixel's ray, raycast_q15_detail::kLanes at a time (raycast_q15_lanes.hpp); rays sets
 // them up. The map starts invalid and a ray that hits writes its vertex (Rays::finish's
-// arithmetic, in lanes), so the pixels that miss cost nothing.
+// arithmetic, in lanes: the same bits, this file being built without FP contraction), so the
+// pixels that miss cost nothing.
 inline void march_lanes(const LaneVolume& vol, const LaneConstants& k, int width, int height, Rays& rays,
                         SurfaceMaps& out) {
   // Two independent groups of lanes, stepped in turn: a step waits on its own gathers, and the

@@ -60,7 +60,7 @@ struct LaneVolume {
   // The four rows of each lane's cell (y, z), (y + 1, z), (y, z + 1), (y + 1, z + 1), each as
   // its two voxels (x, x + 1) in one int32 word, voxel x in the low half.
   inline __attribute__((always_inline)) void gather_rows(LaneI base, LaneI rows[4]) const {
-#if defined(__aarch64__)
+#if defined(__aarch64__) && defined(__AARCH64EL__)  // lane numbering as loaded
     // Every lane of the four rows is loaded below: the empty asm gives them their registers
     // without an instruction to clear them first.
     int32x4_t r0, r1, r2, r3;
@@ -70,7 +70,11 @@ struct LaneVolume {
     for_each_lane([&](auto lane) {
       const char* p = reinterpret_cast<const char*>(sdf + base[decltype(lane)::value]);
       // Each row straight into its lane, the pointer stepping to the next row as it loads: four
-      // instructions a lane. The volume is not written while rays march, so no memory clobber.
+      // instructions a lane. No operand tells the compiler that the asm reads the volume (an
+      // "m" operand for it, tried, cost 0.5 M instructions a frame). Safe because nothing in
+      // this file writes the volume and raycast_q15.cpp is built without LTO
+      // (pipeline/CMakeLists.txt), so no store to it can be moved past these loads; observed()
+      // relies on the same.
       asm("ld1 {%[r0].s}[%c[i]], [%[p]], %[down]\n\t"
           "ld1 {%[r1].s}[%c[i]], [%[p]], %[back]\n\t"
           "ld1 {%[r2].s}[%c[i]], [%[p]], %[down]\n\t"
@@ -100,7 +104,7 @@ struct LaneVolume {
   }
   // Volume::observed_at for each lane's cell base: all eight corner weights non-zero.
   inline __attribute__((always_inline)) LaneI observed(LaneI base) const {
-#if defined(__aarch64__)
+#if defined(__aarch64__) && defined(__AARCH64EL__)  // lane numbering as loaded
     // Lane i's four rows of two weights go to halfwords 4 (i % 2) + r of half i / 2, as gather_rows
     // loads them; lane i is then observed when its 8 bytes, one 64-bit element, hold no zero.
     uint16x8_t half[2];  // every halfword loaded below (as gather_rows' rows)
