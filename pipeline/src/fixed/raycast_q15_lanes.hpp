@@ -57,6 +57,39 @@ struct LaneVolume {
     for (int i = 0; i < kLanes; ++i) out[i] = flags[index[i]];
     return out;
   }
+#if defined(__aarch64__) && defined(__AARCH64EL__)
+  // Lane kLane of r0..r3: the four rows' words at p, p + down, then back, then down again
+  // (bytes), each loaded straight into its lane, the pointer stepping to the next row as it
+  // loads: four instructions a lane. No operand tells the compiler that the asm reads the volume
+  // (an "m" operand for it, tried, cost 0.5 M instructions a frame). Safe because nothing in
+  // raycast_q15.cpp writes the volume and it is built without LTO (pipeline/CMakeLists.txt), so
+  // no store to the volume can be moved past these loads; load_weights relies on the same.
+  // (Functions of their own, not asm in the lanes' lambdas: Clang 14 rejects asm operands that a
+  // lambda captures.)
+  template <int kLane>
+  static inline __attribute__((always_inline)) void load_rows(const char* p, std::ptrdiff_t down, std::ptrdiff_t back,
+                                                               int32x4_t& r0, int32x4_t& r1, int32x4_t& r2,
+                                                               int32x4_t& r3) {
+    asm("ld1 {%[r0].s}[%c[i]], [%[p]], %[down]\n\t"
+        "ld1 {%[r1].s}[%c[i]], [%[p]], %[back]\n\t"
+        "ld1 {%[r2].s}[%c[i]], [%[p]], %[down]\n\t"
+        "ld1 {%[r3].s}[%c[i]], [%[p]]"
+        : [r0] "+w"(r0), [r1] "+w"(r1), [r2] "+w"(r2), [r3] "+w"(r3), [p] "+r"(p)
+        : [i] "i"(kLane), [down] "r"(down), [back] "r"(back));
+  }
+  // The same for one lane's four pairs of weights, into halfwords kFirst .. kFirst + 3 of w.
+  template <int kFirst>
+  static inline __attribute__((always_inline)) void load_weights(const std::uint8_t* p, std::ptrdiff_t down,
+                                                                  std::ptrdiff_t back, uint16x8_t& w) {
+    asm("ld1 {%[w].h}[%c[h0]], [%[p]], %[down]\n\t"
+        "ld1 {%[w].h}[%c[h1]], [%[p]], %[back]\n\t"
+        "ld1 {%[w].h}[%c[h2]], [%[p]], %[down]\n\t"
+        "ld1 {%[w].h}[%c[h3]], [%[p]]"
+        : [w] "+w"(w), [p] "+r"(p)
+        : [h0] "i"(kFirst), [h1] "i"(kFirst + 1), [h2] "i"(kFirst + 2), [h3] "i"(kFirst + 3), [down] "r"(down),
+          [back] "r"(back));
+  }
+#endif
   // The four rows of each lane's cell (y, z), (y + 1, z), (y, z + 1), (y + 1, z + 1), each as
   // its two voxels (x, x + 1) in one int32 word, voxel x in the low half.
   inline __attribute__((always_inline)) void gather_rows(LaneI base, LaneI rows[4]) const {
@@ -65,23 +98,13 @@ struct LaneVolume {
     // without an instruction to clear them first.
     int32x4_t r0, r1, r2, r3;
     asm("" : "=w"(r0), "=w"(r1), "=w"(r2), "=w"(r3));
-    const std::ptrdiff_t down = 2 * static_cast<std::ptrdiff_t>(nx);                  // bytes: row y to y + 1
-    const std::ptrdiff_t back = 2 * (static_cast<std::ptrdiff_t>(sz) - nx);           // row y + 1 to (y, z + 1)
-    for_each_lane([&](auto lane) {
-      const char* p = reinterpret_cast<const char*>(sdf + base[decltype(lane)::value]);
-      // Each row straight into its lane, the pointer stepping to the next row as it loads: four
-      // instructions a lane. No operand tells the compiler that the asm reads the volume (an
-      // "m" operand for it, tried, cost 0.5 M instructions a frame). Safe because nothing in
-      // this file writes the volume and raycast_q15.cpp is built without LTO
-      // (pipeline/CMakeLists.txt), so no store to it can be moved past these loads; observed()
-      // relies on the same.
-      asm("ld1 {%[r0].s}[%c[i]], [%[p]], %[down]\n\t"
-          "ld1 {%[r1].s}[%c[i]], [%[p]], %[back]\n\t"
-          "ld1 {%[r2].s}[%c[i]], [%[p]], %[down]\n\t"
-          "ld1 {%[r3].s}[%c[i]], [%[p]]"
-          : [r0] "+w"(r0), [r1] "+w"(r1), [r2] "+w"(r2), [r3] "+w"(r3), [p] "+r"(p)
-          : [i] "i"(decltype(lane)::value), [down] "r"(down), [back] "r"(back));
-    });
+    const std::ptrdiff_t down = 2 * static_cast<std::ptrdiff_t>(nx);         // bytes: row y to y + 1
+    const std::ptrdiff_t back = 2 * (static_cast<std::ptrdiff_t>(sz) - nx);  // row y + 1 to (y, z + 1)
+    static_assert(kLanes == 4);
+    load_rows<0>(reinterpret_cast<const char*>(sdf + base[0]), down, back, r0, r1, r2, r3);
+    load_rows<1>(reinterpret_cast<const char*>(sdf + base[1]), down, back, r0, r1, r2, r3);
+    load_rows<2>(reinterpret_cast<const char*>(sdf + base[2]), down, back, r0, r1, r2, r3);
+    load_rows<3>(reinterpret_cast<const char*>(sdf + base[3]), down, back, r0, r1, r2, r3);
     rows[0] = (LaneI)r0;
     rows[1] = (LaneI)r1;
     rows[2] = (LaneI)r2;
@@ -110,16 +133,10 @@ struct LaneVolume {
     uint16x8_t half[2];  // every halfword loaded below (as gather_rows' rows)
     asm("" : "=w"(half[0]), "=w"(half[1]));
     const std::ptrdiff_t down = nx, back = static_cast<std::ptrdiff_t>(sz) - nx;  // bytes
-    for_each_lane([&](auto lane) {
-      constexpr int i = decltype(lane)::value, h = 4 * (i % 2);
-      const std::uint8_t* p = weight + base[i];
-      asm("ld1 {%[w].h}[%c[h0]], [%[p]], %[down]\n\t"
-          "ld1 {%[w].h}[%c[h1]], [%[p]], %[back]\n\t"
-          "ld1 {%[w].h}[%c[h2]], [%[p]], %[down]\n\t"
-          "ld1 {%[w].h}[%c[h3]], [%[p]]"
-          : [w] "+w"(half[i / 2]), [p] "+r"(p)
-          : [h0] "i"(h), [h1] "i"(h + 1), [h2] "i"(h + 2), [h3] "i"(h + 3), [down] "r"(down), [back] "r"(back));
-    });
+    load_weights<0>(weight + base[0], down, back, half[0]);
+    load_weights<4>(weight + base[1], down, back, half[0]);
+    load_weights<0>(weight + base[2], down, back, half[1]);
+    load_weights<4>(weight + base[3], down, back, half[1]);
     const uint8x16_t zero_lo = vceqzq_u8(vreinterpretq_u8_u16(half[0]));
     const uint8x16_t zero_hi = vceqzq_u8(vreinterpretq_u8_u16(half[1]));
     const uint64x2_t unseen_lo = vtstq_u64(vreinterpretq_u64_u8(zero_lo), vreinterpretq_u64_u8(zero_lo));
