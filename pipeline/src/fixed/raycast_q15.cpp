@@ -65,13 +65,19 @@ using raycast_q15_detail::LaneI;
 using raycast_q15_detail::LaneMath;
 using raycast_q15_detail::RaySetUp;
 
+// Bit i set where lane i of a mask (0 or -1 lanes) is set.
+inline __attribute__((always_inline)) unsigned lane_bits(LaneI mask) {
+  const uint32x4_t bit = {1u, 2u, 4u, 8u};
+  return vaddvq_u32(vandq_u32((uint32x4_t)mask, bit));
+}
+
 // The rays of one set-up group (Rays::set_up_group), each as three vectors of its lane's
 // fields, stored with three interleaving stores: a lane takes a ray with three loads, whatever
 // its index in the group.
 struct PendingRays {
-  float32x4_t head[4];  // t0, t1, dgx, dgy
+  float32x4_t head[4];   // t0, t1, dgx, dgy
   float32x4_t slope[4];  // dgz, inv_x, inv_y, inv_z
-  float32x4_t tail[4];  // dirx, diry, dirz, pixel index (int32 bits)
+  float32x4_t tail[4];   // dirx, diry, dirz, pixel index (int32 bits)
   unsigned marched = 0;  // bit j: ray j is to be marched
   void store(const RaySetUp<LaneMath>& r, LaneI pixel, int count) {
     vst4q_f32(reinterpret_cast<float*>(head), (float32x4x4_t{{(float32x4_t)r.t0, (float32x4_t)r.t1,
@@ -80,8 +86,7 @@ struct PendingRays {
                                                                (float32x4_t)r.inv_dg[1], (float32x4_t)r.inv_dg[2]}}));
     vst4q_f32(reinterpret_cast<float*>(tail), (float32x4x4_t{{(float32x4_t)r.dir[0], (float32x4_t)r.dir[1],
                                                               (float32x4_t)r.dir[2], vreinterpretq_f32_s32(pixel)}}));
-    const uint32x4_t bit = {1u, 2u, 4u, 8u};
-    marched = vaddvq_u32(vandq_u32((uint32x4_t)r.marched, bit)) & ((1u << count) - 1u);
+    marched = lane_bits(r.marched) & ((1u << count) - 1u);
   }
 };
 
@@ -121,12 +126,6 @@ inline __attribute__((always_inline)) void load_lane(Lanes& s, const PendingRays
   set(offsetof(Lanes, have_previous), 0);
   set(offsetof(Lanes, previous_checked), 0);
   set(offsetof(Lanes, running), -1);
-}
-
-// Bit i set where lane i of a mask (0 or -1 lanes) is set.
-inline __attribute__((always_inline)) unsigned lane_bits(LaneI mask) {
-  const uint32x4_t bit = {1u, 2u, 4u, 8u};
-  return vaddvq_u32(vandq_u32((uint32x4_t)mask, bit));
 }
 
 // Every pixel's ray, raycast_q15_detail::kLanes at a time (raycast_q15_lanes.hpp); rays sets
