@@ -1,27 +1,24 @@
-# The appliance: CLI, config, wiring of backends to the pipeline, export, run report, LCM bus.
+# The board binary: CLI, config, the source schemes, capture, the appliance and export. The only
+# place backends are picked; it links them privately.
+scanforge_library(NAME sf_firmware DIR ${CMAKE_CURRENT_SOURCE_DIR} EXCLUDE "/main\\.cpp$" "/src/backends/"
+                  DEPS sf_pipeline sf_hal sf_bus PkgConfig::TOMLPP nlohmann_json::nlohmann_json CLI11::CLI11
+                       PkgConfig::SYSTEMD)
 
-# LCM message types (messages/*.lcm), generated at build time by the host's lcm-gen into
-# <build>/firmware/messages/scanforge/<type>.hpp: header-only C++, the same for every target.
-file(GLOB lcm_types CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/messages/*.lcm)
-set(lcm_out ${CMAKE_CURRENT_BINARY_DIR}/messages)
-set(lcm_headers)
-foreach(type_file ${lcm_types})
-  get_filename_component(type_name ${type_file} NAME_WE)
-  list(APPEND lcm_headers ${lcm_out}/scanforge/${type_name}.hpp)
+# Each optional backend: its wiring (src/backends/NAME.cpp) and library when on, or the stubs
+# that say which option to turn on (src/backends/NAME_off.cpp).
+target_sources(sf_firmware PRIVATE src/backends/optional_backends.cpp)
+foreach(backend openni2 freenect v4l2 usb gpiod)
+  string(TOUPPER ${backend} upper)
+  if(SCANFORGE_WITH_${upper})
+    target_sources(sf_firmware PRIVATE src/backends/${backend}.cpp)
+    target_link_libraries(sf_firmware PRIVATE sf_hal_${backend})
+    target_compile_definitions(sf_firmware PRIVATE SCANFORGE_HAVE_${upper}=1)
+  else()
+    target_sources(sf_firmware PRIVATE src/backends/${backend}_off.cpp)
+    target_compile_definitions(sf_firmware PRIVATE SCANFORGE_HAVE_${upper}=0)
+  endif()
 endforeach()
-add_custom_command(OUTPUT ${lcm_headers}
-                   COMMAND ${LCM_GEN} -x --cpp-hpath ${lcm_out} ${lcm_types}
-                   DEPENDS ${lcm_types}
-                   COMMENT "lcm-gen: scanforge message types")
-add_custom_target(sf_messages_gen DEPENDS ${lcm_headers})
-add_library(sf_messages INTERFACE)
-target_include_directories(sf_messages SYSTEM INTERFACE ${lcm_out})
-target_link_libraries(sf_messages INTERFACE sf_lcm)
-add_dependencies(sf_messages sf_messages_gen)
 
-scanforge_library(NAME sf_firmware DIR ${CMAKE_CURRENT_SOURCE_DIR} EXCLUDE "/main\\.cpp$"
-                  DEPS sf_pipeline sf_hal sf_messages PkgConfig::TOMLPP nlohmann_json::nlohmann_json CLI11::CLI11
-                       PkgConfig::SODIUM PkgConfig::ZSTD PkgConfig::SYSTEMD ZLIB::ZLIB)
 add_executable(scanforge src/main.cpp)
 target_link_libraries(scanforge PRIVATE sf_firmware)
 install(TARGETS scanforge)

@@ -8,8 +8,13 @@ set(test_defs SF_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SF_SHARED_DATA_DIR="${PROJEC
 # One test binary per layer: tests/<layer>/*.cpp. Discovery runs at test time so that the
 # aarch64 build lists its tests through the emulator.
 # kind: one label, "unit" or "slow"; sanitizer and qemu runs leave out "slow".
+# EXCLUDE regexes leave out the tests of backends this build has not got.
 function(scanforge_tests layer lib kind)
+  cmake_parse_arguments(ARG "" "" "EXCLUDE" ${ARGN})
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*.cpp)
+  foreach(excluded ${ARG_EXCLUDE})
+    list(FILTER sources EXCLUDE REGEX "${excluded}")
+  endforeach()
   if(NOT sources)
     return()
   endif()
@@ -22,16 +27,36 @@ function(scanforge_tests layer lib kind)
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} PROPERTIES LABELS ${kind})
 endfunction()
 
+scanforge_tests(base sf_base unit)
 scanforge_tests(fixedpoint sf_fixedpoint unit)
 scanforge_tests(pipeline sf_pipeline unit)
-scanforge_tests(hal sf_hal unit)
+# hal's tests: the core's, and each built backend's (test_<backend>_*.cpp, test_<backend>.cpp).
+set(hal_test_libs sf_hal)
+set(backends_left_out)
+foreach(backend openni2 freenect v4l2 usb gpiod)
+  string(TOUPPER ${backend} upper)
+  if(SCANFORGE_WITH_${upper})
+    list(APPEND hal_test_libs sf_hal_${backend})
+  else()
+    list(APPEND backends_left_out "/test_${backend}[_.][^/]*$")
+  endif()
+endforeach()
+scanforge_tests(hal "${hal_test_libs}" unit EXCLUDE ${backends_left_out})
+scanforge_tests(bus sf_bus unit)
 scanforge_tests(firmware sf_firmware unit)
 # The appliance run in-process with a full 256^3 pipeline on the real clip at the sensor's 30 Hz,
 # and `scanforge run` as a process: host Release only (under a sanitizer or qemu a frame takes
 # seconds and the scans time out; a cross-built binary cannot be started directly).
 scanforge_tests(appliance sf_firmware slow)
 # End-to-end runs of whole sequences: host Release only (too slow for sanitizers and qemu).
-scanforge_tests(e2e sf_firmware slow)
+set(e2e_left_out)
+if(NOT SCANFORGE_WITH_FREENECT)
+  list(APPEND e2e_left_out "/test_fakenect\\.cpp$")
+endif()
+if(NOT SCANFORGE_WITH_OPENNI2)
+  list(APPEND e2e_left_out "/test_openni2_sim\\.cpp$")
+endif()
+scanforge_tests(e2e sf_firmware slow EXCLUDE ${e2e_left_out})
 if(TARGET sf_e2e_tests)
   add_dependencies(sf_e2e_tests scanforge)
 endif()

@@ -3,7 +3,7 @@
 #include <chrono>
 #include <utility>
 
-#include "firmware/allocation_counter.hpp"
+#include "base/allocation_counter.hpp"
 
 namespace sf::fw {
 
@@ -28,16 +28,16 @@ void CaptureThread::run(hal::DepthSensor& sensor, FrameRing& ring, CaptureOption
   };
   if (options.wedge) options.wedge->start(now_ms());
   std::size_t read = 0;
-  hal::Status final_status(hal::StatusCode::end_of_stream, "end of stream");
+  Status final_status(StatusCode::end_of_stream, "end of stream");
   while (options.max_frames == 0 || read < options.max_frames) {
     if (options.pace_hz > 0)
       std::this_thread::sleep_until(t0 + std::chrono::duration_cast<Clock::duration>(period * static_cast<double>(read)));
     hal::DepthFrame* slot = ring.begin_write();
     if (!slot) {  // the pipeline has stopped
-      final_status = hal::Status::ok();
+      final_status = Status::ok();
       break;
     }
-    hal::Status status;
+    Status status;
     std::uint64_t allocated = 0;
     const auto read_started = Clock::now();
     {
@@ -45,18 +45,18 @@ void CaptureThread::run(hal::DepthSensor& sensor, FrameRing& ring, CaptureOption
       status = options.read_timeout_ms > 0 ? sensor.read_for(*slot, options.read_timeout_ms) : sensor.read(*slot);
       allocated = scope.count();
     }
-    const bool wait_out = options.read_timeout_ms > 0 && (status.code() == hal::StatusCode::timeout ||
-                                                          status.code() == hal::StatusCode::disconnected);
+    const bool wait_out = options.read_timeout_ms > 0 && (status.code() == StatusCode::timeout ||
+                                                          status.code() == StatusCode::disconnected);
     if (wait_out) {
       ring.abort_write();
-      if (options.wedge && status.code() == hal::StatusCode::timeout) {
-        hal::Status verdict = options.wedge->poll(now_ms());  // may reset the device
+      if (options.wedge && status.code() == StatusCode::timeout) {
+        Status verdict = options.wedge->poll(now_ms());  // may reset the device
         if (!verdict && options.wedge->watchdog().given_up()) {  // resets did not help
           final_status = std::move(verdict);
           break;
         }
       }
-      if (status.code() == hal::StatusCode::disconnected) {
+      if (status.code() == StatusCode::disconnected) {
         away_ = true;
         // A source that says so at once (no reconnecting wrapper) is not asked again at once.
         const auto timeout = std::chrono::milliseconds(options.read_timeout_ms);
@@ -75,7 +75,7 @@ void CaptureThread::run(hal::DepthSensor& sensor, FrameRing& ring, CaptureOption
     ring.end_write();
     ++read;
   }
-  if (options.max_frames > 0 && read == options.max_frames) final_status = hal::Status::ok();
+  if (options.max_frames > 0 && read == options.max_frames) final_status = Status::ok();
   ring.close(std::move(final_status));
 }
 

@@ -14,7 +14,7 @@
 #include <toml++/toml.h>
 
 #include "config_toml.hpp"
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 
 namespace sf::fw {
 namespace {
@@ -48,7 +48,7 @@ RefusedByte first_refused_byte(std::string_view text) {
       continue;
     }
     const bool crlf = c == '\r' && i + 1 < text.size() && text[i + 1] == '\n';
-    if (hal::is_control_byte(c) && c != '\t' && !crlf) return {line, c};
+    if (is_control_byte(c) && c != '\t' && !crlf) return {line, c};
     if (state != State::comment && static_cast<unsigned char>(c) >= 0x80) return {line, c};
     if (escaped) {  // an escaped character cannot end the string
       escaped = false;

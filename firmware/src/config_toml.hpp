@@ -13,7 +13,7 @@
 
 #include <toml++/toml.h>
 
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 #include "pipeline/config.hpp"
 
 namespace sf::fw {
@@ -34,7 +34,7 @@ bool read_pipeline_sections(const toml::table& root, const std::string& source, 
                             std::string& error);
 
 // Config text quoted in a one-line message, control characters escaped.
-inline std::string printable(std::string_view text) { return hal::escape_text(text); }
+inline std::string printable(std::string_view text) { return escape_text(text); }
 
 // Reads one table's keys against a fixed schema: unknown keys and bad values become errors.
 class TableReader {

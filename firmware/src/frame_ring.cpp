@@ -15,7 +15,7 @@ void FrameRing::init(std::size_t capacity, const hal::DepthMode& mode, Policy po
   fifo_head_ = fifo_size_ = 0;
   writing_ = reading_ = -1;
   closed_ = stopped_ = false;
-  closing_status_ = hal::Status::ok();
+  closing_status_ = Status::ok();
   dropped_ = published_ = 0;
 }
 
@@ -78,7 +78,7 @@ void FrameRing::abort_write() {
   writing_ = -1;
 }
 
-void FrameRing::close(hal::Status status) {
+void FrameRing::close(Status status) {
   {
     std::lock_guard lock(mutex_);
     closed_ = true;
@@ -146,7 +146,7 @@ void FrameRing::stop() {
   slot_freed_.notify_all();
 }
 
-hal::Status FrameRing::closing_status() const {
+Status FrameRing::closing_status() const {
   std::lock_guard lock(mutex_);
   return closing_status_;
 }

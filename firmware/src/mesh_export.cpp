@@ -11,19 +11,17 @@
 
 #include <Eigen/Geometry>
 
-#include "firmware/atomic_file.hpp"
-#include "hal/quote.hpp"
+#include "base/atomic_file.hpp"
+#include "base/quote.hpp"
 
 namespace sf::fw {
 namespace {
 
-using hal::Status;
-using hal::StatusCode;
 
 constexpr const char* kFormatHint = "; use .ply, .stl or .obj";
 
 Status fail(StatusCode code, const std::string& name, const std::string& cause) {
-  return {code, "cannot write mesh " + hal::escape_text(name) + ": " + cause};
+  return {code, "cannot write mesh " + escape_text(name) + ": " + cause};
 }
 
 // Explicit byte order, so the files are the same whatever the host's endianness.
@@ -165,7 +163,7 @@ bool write_body(const pipe::Mesh& mesh, MeshFormat format, std::FILE* file) {
 
 }  // namespace
 
-hal::Status mesh_format_for_path(const std::string& path, MeshFormat& format_out) {
+Status mesh_format_for_path(const std::string& path, MeshFormat& format_out) {
   const std::size_t slash = path.find_last_of('/');
   const std::size_t dot = path.find_last_of('.');
   if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
@@ -185,7 +183,7 @@ hal::Status mesh_format_for_path(const std::string& path, MeshFormat& format_out
   return Status::ok();
 }
 
-hal::Status check_mesh(const pipe::Mesh& mesh, const std::string& name) {
+Status check_mesh(const pipe::Mesh& mesh, const std::string& name) {
   constexpr std::size_t kMaxCount = std::numeric_limits<std::uint32_t>::max();
   if (mesh.normals.size() != mesh.vertices.size())
     return fail(StatusCode::invalid_argument, name,
@@ -205,7 +203,7 @@ hal::Status check_mesh(const pipe::Mesh& mesh, const std::string& name) {
   return Status::ok();
 }
 
-hal::Status write_mesh(const pipe::Mesh& mesh, MeshFormat format, std::FILE* file,
+Status write_mesh(const pipe::Mesh& mesh, MeshFormat format, std::FILE* file,
                        const std::string& name) {
   if (Status checked = check_mesh(mesh, name); !checked) return checked;
   errno = 0;
@@ -214,7 +212,7 @@ hal::Status write_mesh(const pipe::Mesh& mesh, MeshFormat format, std::FILE* fil
   return fail(StatusCode::io_error, name, std::strerror(err));
 }
 
-hal::Status write_mesh(const pipe::Mesh& mesh, const std::string& path) {
+Status write_mesh(const pipe::Mesh& mesh, const std::string& path) {
   MeshFormat format;
   if (Status picked = mesh_format_for_path(path, format); !picked) return picked;
   // Reject a bad mesh before touching the disk.

@@ -10,10 +10,9 @@
 #include <string_view>
 #include <system_error>
 
+#include "firmware/backends.hpp"
 #include "firmware/sources.hpp"
-#include "hal/freenect/fakenect_recorder.hpp"
-#include "hal/openni2/frame_recorder_oni.hpp"
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 #include "hal/replay/folder_recorder.hpp"
 
 namespace sf::fw {
@@ -53,7 +52,7 @@ std::string temporary_path(const std::string& path) {
 
 // Checked before the source is opened, so that a typo costs no recording.
 bool check_output(const std::string& path, const std::string& format, std::string& error) {
-  const std::string cannot = "cannot write recording " + hal::quote_text(path) + ": ";
+  const std::string cannot = "cannot write recording " + quote_text(path) + ": ";
   std::error_code ec;
   const auto status = fs::symlink_status(path, ec);
   if (fs::exists(status)) {
@@ -81,19 +80,19 @@ bool check_output(const std::string& path, const std::string& format, std::strin
 std::string default_record_format(const std::string& uri) { return is_openni2_uri(uri) ? "oni" : "folder"; }
 
 // ---- The format dispatch: one line per --format. ------------------------------------------
-hal::Status make_recorder(const std::string& format, std::unique_ptr<hal::FrameRecorder>& out) {
+Status make_recorder(const std::string& format, std::unique_ptr<hal::FrameRecorder>& out) {
   out.reset();
   if (format == "oni") {
-    out = std::make_unique<hal::openni2::OniFrameRecorder>();
+    return backends::make_oni_recorder(out);
   } else if (format == "folder") {
     out = std::make_unique<hal::replay::FolderFrameRecorder>();
   } else if (format == "fakenect") {
-    out = std::make_unique<hal::freenect::FakenectRecorder>();
+    return backends::make_fakenect_recorder(out);
   } else {
-    return {hal::StatusCode::invalid_argument,
-            "record --format " + hal::quote_text(format) + ": unknown format (use oni, fakenect or folder)"};
+    return {StatusCode::invalid_argument,
+            "record --format " + quote_text(format) + ": unknown format (use oni, fakenect or folder)"};
   }
-  return hal::Status::ok();
+  return Status::ok();
 }
 // ---------------------------------------------------------------------------------------------
 
@@ -101,9 +100,9 @@ int run_record(const RecordOptions& options) {
   const std::string& uri = options.source;
   const std::string format = options.format.empty() ? default_record_format(uri) : options.format;
   std::unique_ptr<hal::FrameRecorder> recorder;
-  if (hal::Status s = make_recorder(format, recorder); !s) return fail(s.message());
+  if (Status s = make_recorder(format, recorder); !s) return fail(s.message());
   if (format == "oni" && !is_openni2_uri(uri)) {
-    return fail("record --format oni: source " + hal::quote_text(uri) +
+    return fail("record --format oni: source " + quote_text(uri) +
                 " is not an OpenNI2 device; record --source openni2 (for tum:, folder: or synthetic: data, under "
                 "tools/with-openni2-sim), or use --format folder");
   }
@@ -114,20 +113,20 @@ int run_record(const RecordOptions& options) {
   std::unique_ptr<hal::DepthSensor> sensor;
   SourceOptions source_options;
   source_options.raw_per_metre = options.depth_scale;
-  if (hal::Status s = open_source(uri, source_options, sensor); !s) return fail(s.message());
+  if (Status s = open_source(uri, source_options, sensor); !s) return fail(s.message());
 
   const std::string temporary = temporary_path(options.out);
   const auto discard = [&] {
     std::error_code ec;
     fs::remove_all(temporary, ec);
   };
-  if (hal::Status s = recorder->open(temporary, *sensor); !s) {
+  if (Status s = recorder->open(temporary, *sensor); !s) {
     discard();
     return fail(s.message());
   }
   hal::DepthFrame slot;
   slot.allocate(sensor->mode());
-  if (hal::Status s = sensor->start(); !s) {
+  if (Status s = sensor->start(); !s) {
     (void)recorder->close();
     discard();
     return fail(s.message());
@@ -136,9 +135,9 @@ int run_record(const RecordOptions& options) {
   bool read_failed = false;
   bool write_failed = false;
   while (options.frames == 0 || frames < options.frames) {
-    hal::Status s = sensor->read(slot);
-    if (s.code() == hal::StatusCode::end_of_stream) break;
-    if (s.code() == hal::StatusCode::disconnected) {
+    Status s = sensor->read(slot);
+    if (s.code() == StatusCode::end_of_stream) break;
+    if (s.code() == StatusCode::disconnected) {
       // What came before is whole: the recording ends where the device went away.
       std::cerr << "scanforge: " << s.message() << "; the recording ends there\n";
       break;
@@ -148,7 +147,7 @@ int run_record(const RecordOptions& options) {
       read_failed = true;
       break;
     }
-    if (hal::Status w = recorder->write(slot); !w) {
+    if (Status w = recorder->write(slot); !w) {
       std::cerr << "scanforge: " << w.message() << "\n";
       write_failed = true;
       break;
@@ -156,15 +155,15 @@ int run_record(const RecordOptions& options) {
     ++frames;
   }
   (void)sensor->stop();
-  const hal::Status closed = recorder->close();
+  const Status closed = recorder->close();
   if (write_failed || !closed) {
     discard();
     if (!closed) std::cerr << "scanforge: " << closed.message() << "\n";
-    return fail("no recording written to " + hal::quote_text(options.out));
+    return fail("no recording written to " + quote_text(options.out));
   }
   if (frames == 0) {
     discard();
-    return fail("source " + hal::quote_text(uri) + " delivered no frames; nothing recorded");
+    return fail("source " + quote_text(uri) + " delivered no frames; nothing recorded");
   }
   const std::string target = read_failed ? partial_path(options.out) : options.out;
   std::error_code ec;
@@ -172,10 +171,10 @@ int run_record(const RecordOptions& options) {
   fs::rename(temporary, target, ec);
   if (ec) {
     discard();
-    return fail("cannot write recording " + hal::quote_text(target) + ": " + ec.message());
+    return fail("cannot write recording " + quote_text(target) + ": " + ec.message());
   }
-  std::printf("scanforge: recorded %zu frames of %s to %s (%s)%s\n", frames, hal::escape_text(uri).c_str(),
-              hal::escape_text(target).c_str(), format.c_str(), read_failed ? ", incomplete" : "");
+  std::printf("scanforge: recorded %zu frames of %s to %s (%s)%s\n", frames, escape_text(uri).c_str(),
+              escape_text(target).c_str(), format.c_str(), read_failed ? ", incomplete" : "");
   return read_failed ? 1 : 0;
 }
 

@@ -15,8 +15,8 @@
 
 #include <unistd.h>
 
-#include "firmware/allocation_counter.hpp"
-#include "firmware/atomic_file.hpp"
+#include "base/allocation_counter.hpp"
+#include "base/atomic_file.hpp"
 #include "firmware/capture.hpp"
 #include "firmware/cli_args.hpp"
 #include "firmware/config.hpp"
@@ -25,7 +25,7 @@
 #include "firmware/progress.hpp"
 #include "firmware/run_report.hpp"
 #include "firmware/sources.hpp"
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 #include "pipeline/pipeline.hpp"
 
 namespace sf::fw {
@@ -111,7 +111,7 @@ int run_scan(const ScanOptions& options) {
 
   MeshFormat mesh_format{};
   if (!options.mesh_path.empty()) {
-    if (hal::Status s = mesh_format_for_path(options.mesh_path, mesh_format); !s) return fail(s.message());
+    if (Status s = mesh_format_for_path(options.mesh_path, mesh_format); !s) return fail(s.message());
   }
   if (!check_output_path(options.mesh_path, "mesh", error) ||
       !check_output_path(options.trajectory_path, "trajectory", error) ||
@@ -122,23 +122,23 @@ int run_scan(const ScanOptions& options) {
   std::unique_ptr<hal::DepthSensor> sensor;
   SourceOptions source_options;
   source_options.raw_per_metre = options.depth_scale;
-  if (hal::Status s = open_source(uri, source_options, sensor); !s) return fail(s.message());
+  if (Status s = open_source(uri, source_options, sensor); !s) return fail(s.message());
   // A live camera that is unplugged mid-scan is reopened when it comes back, and the scan
   // carries on from where it was (kScanReconnectPolicy: gives up after 30 s).
   if (is_live_source(uri)) sensor = make_reconnecting(std::move(sensor), uri);
 
   pipe::Intrinsics K;
-  if (hal::Status s = sensor->intrinsics(K); !s) return fail(s.message());
+  if (Status s = sensor->intrinsics(K); !s) return fail(s.message());
   if (!options.intrinsics.empty()) {
     IntrinsicsArg given;
     if (const std::string expected = parse_intrinsics(options.intrinsics, given); !expected.empty())
-      return fail("--intrinsics " + hal::quote_text(options.intrinsics) + ": " + expected);
+      return fail("--intrinsics " + quote_text(options.intrinsics) + ": " + expected);
     K.fx = given.fx;
     K.fy = given.fy;
     K.cx = given.cx;
     K.cy = given.cy;
   }
-  if (!K.valid()) return fail(hal::escape_text(uri) + ": the source's intrinsics are not valid");
+  if (!K.valid()) return fail(escape_text(uri) + ": the source's intrinsics are not valid");
 
   // Live sensors, and file sources paced like one, deliver at their own rate: frames the
   // pipeline cannot take in time are dropped (and counted), and the deadline policy degrades.
@@ -147,9 +147,9 @@ int run_scan(const ScanOptions& options) {
   config.force_scalar = force_scalar_from_environment();
   pipe::Pipeline pipeline;
   if (!pipeline.init(config, K, &error)) {
-    const std::string source = hal::escape_text(uri) + " (" + std::to_string(K.width) + "x" +
+    const std::string source = escape_text(uri) + " (" + std::to_string(K.width) + "x" +
                                std::to_string(K.height) + ")";
-    return fail((options.config_path.empty() ? "built-in config" : hal::escape_text(options.config_path)) + ": " +
+    return fail((options.config_path.empty() ? "built-in config" : escape_text(options.config_path)) + ": " +
                 error + ", for " + source);
   }
   FrameRing ring;
@@ -160,7 +160,7 @@ int run_scan(const ScanOptions& options) {
   const Eigen::Vector3f& size = volume.config().size_m;
   std::printf("scanforge: %s %dx%d -> compute %dx%d, volume %dx%dx%d over %.2fx%.2fx%.2f m, kernels %s, "
               "%.1f MiB fixed at start-up (pipeline %.1f, capture ring %zu slots %.1f)\n",
-              hal::escape_text(uri).c_str(), K.width, K.height, config.compute_width, config.compute_height,
+              escape_text(uri).c_str(), K.width, K.height, config.compute_width, config.compute_height,
               cells.x(), cells.y(), cells.z(), size.x(), size.y(), size.z(), pipeline.kernels_name(),
               static_cast<double>(pipeline.memory_bytes() + ring.memory_bytes()) / (1024.0 * 1024.0),
               static_cast<double>(pipeline.memory_bytes()) / (1024.0 * 1024.0), ring.capacity(),
@@ -177,7 +177,7 @@ int run_scan(const ScanOptions& options) {
   std::uint64_t allocations = 0;
   const bool trace = std::getenv("SCANFORGE_TRACE") != nullptr;  // one line per frame on stderr
   ProgressLine progress;
-  if (hal::Status s = sensor->start(); !s) return fail(s.message());
+  if (Status s = sensor->start(); !s) return fail(s.message());
   CaptureThread capture;
   CaptureOptions capture_options;
   capture_options.pace_hz = options.realtime && !is_live_source(uri) ? kSensorHz : 0.0;
@@ -225,8 +225,8 @@ int run_scan(const ScanOptions& options) {
   (void)sensor->stop();
   recorder.set_dropped(ring.dropped());
   allocations += capture.allocations();
-  const hal::Status ended = ring.closing_status();
-  const bool read_failed = !ended.is_ok() && ended.code() != hal::StatusCode::end_of_stream;
+  const Status ended = ring.closing_status();
+  const bool read_failed = !ended.is_ok() && ended.code() != StatusCode::end_of_stream;
   if (read_failed) {
     // Reported now; what was reconstructed so far is still written, as partial outputs.
     std::cerr << "scanforge: " << ended.message() << " (stopping after " << recorder.frames() << " frames)\n";
@@ -240,7 +240,7 @@ int run_scan(const ScanOptions& options) {
   const bool empty = mesh.triangles.empty();
   if (empty && !read_failed) {
     std::cerr << "scanforge: no surface was reconstructed from " << recorder.frames() << " frames of "
-              << hal::escape_text(uri) << " (" << recorder.tracked()
+              << escape_text(uri) << " (" << recorder.tracked()
               << " tracked): too little valid depth in range, or the scene is outside the volume\n";
   }
   // A run that failed keeps what it made, but beside the requested paths, not on them. The
@@ -255,13 +255,13 @@ int run_scan(const ScanOptions& options) {
       exit_code = 1;
     } else {
       std::printf("%s%s written to %s%s\n", partial ? "partial " : "", what.c_str(),
-                  hal::escape_text(absolute(path)).c_str(), detail.c_str());
+                  escape_text(absolute(path)).c_str(), detail.c_str());
     }
     return ok;
   };
   if (!options.mesh_path.empty() && !empty) {
     const std::string path = target(options.mesh_path);
-    const hal::Status written = write_mesh(mesh, path);
+    const Status written = write_mesh(mesh, path);
     error = written.message();
     const std::string counts = " (" + std::to_string(mesh.vertices.size()) + " vertices, " +
                                std::to_string(mesh.triangles.size()) + " triangles)";

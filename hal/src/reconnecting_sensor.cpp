@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <limits>
 
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 
 namespace sf::hal {
 namespace {

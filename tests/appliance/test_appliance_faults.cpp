@@ -18,7 +18,7 @@
 
 #include "firmware/appliance_harness.hpp"
 #include "firmware/private_mounts.hpp"
-#include "firmware/bus/command_auth.hpp"
+#include "bus/command_auth.hpp"
 
 namespace sf::fw::app {
 namespace {

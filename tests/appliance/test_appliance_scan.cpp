@@ -11,7 +11,7 @@
 
 #include <gtest/gtest.h>
 
-#include "firmware/allocation_counter.hpp"
+#include "base/allocation_counter.hpp"
 #include "firmware/appliance_harness.hpp"
 #include "firmware/mesh_export.hpp"
 

@@ -46,11 +46,11 @@ struct TrackCase {
 
 void make_case(hal::DepthSensor& sensor, const std::string& uri, TrackCase& c) {
   pipe::Intrinsics K_input;
-  if (hal::Status s = sensor.open(uri); !s) {
+  if (Status s = sensor.open(uri); !s) {
     c.error = uri + ": " + s.message();
     return;
   }
-  if (hal::Status s = sensor.intrinsics(K_input); !s) {
+  if (Status s = sensor.intrinsics(K_input); !s) {
     c.error = uri + ": " + s.message();
     return;
   }
@@ -70,7 +70,7 @@ void make_case(hal::DepthSensor& sensor, const std::string& uri, TrackCase& c) {
   std::vector<pipe::Pose> poses;
   hal::DepthFrame slot;
   slot.allocate(sensor.mode());
-  if (hal::Status s = sensor.start(); !s) {
+  if (Status s = sensor.start(); !s) {
     c.error = uri + ": " + s.message();
     return;
   }
@@ -79,7 +79,7 @@ void make_case(hal::DepthSensor& sensor, const std::string& uri, TrackCase& c) {
   c.live.init(c.K.width, c.K.height);
   c.model.init(c.K.width, c.K.height);
   for (std::size_t i = 0; i <= kWarmupFrames; ++i) {
-    if (hal::Status s = sensor.read(slot); !s) {
+    if (Status s = sensor.read(slot); !s) {
       c.error = uri + ": frame " + std::to_string(i) + ": " + s.message();
       return;
     }

@@ -52,11 +52,11 @@ const Frames& frames() {
     auto s = std::make_unique<Frames>();
     hal::synthetic::SyntheticDepthSensor sensor;
     const char* uri = "synthetic:tabletop";
-    if (hal::Status st = sensor.open(uri); !st) {
+    if (Status st = sensor.open(uri); !st) {
       s->error = std::string(uri) + ": " + st.message();
       return s;
     }
-    if (hal::Status st = sensor.intrinsics(s->K_input); !st) {
+    if (Status st = sensor.intrinsics(s->K_input); !st) {
       s->error = st.message();
       return s;
     }
@@ -79,12 +79,12 @@ const Frames& frames() {
                                   s->config.compute_height, reduce);
     hal::DepthFrame slot;
     slot.allocate(sensor.mode());
-    if (hal::Status st = sensor.start(); !st) {
+    if (Status st = sensor.start(); !st) {
       s->error = st.message();
       return s;
     }
     for (std::size_t i = 0; i < kFrames; ++i) {
-      if (hal::Status st = sensor.read(slot); !st) {
+      if (Status st = sensor.read(slot); !st) {
         s->error = st.message();
         return s;
       }

@@ -79,11 +79,11 @@ void load(Scene scene, Sequence& seq) {
   hal::synthetic::SyntheticDepthSensor sensor;
   const std::string uri = "synthetic:tabletop";
   pipe::Intrinsics K_input;
-  if (hal::Status s = sensor.open(uri); !s) {
+  if (Status s = sensor.open(uri); !s) {
     seq.error = uri + ": " + s.message();
     return;
   }
-  if (hal::Status s = sensor.intrinsics(K_input); !s) {
+  if (Status s = sensor.intrinsics(K_input); !s) {
     seq.error = uri + ": " + s.message();
     return;
   }
@@ -100,12 +100,12 @@ void load(Scene scene, Sequence& seq) {
   pipe::Pose T_first_from_world = pipe::Pose::Identity();
   hal::DepthFrame slot;
   slot.allocate(sensor.mode());
-  if (hal::Status s = sensor.start(); !s) {
+  if (Status s = sensor.start(); !s) {
     seq.error = uri + ": " + s.message();
     return;
   }
   for (std::size_t i = 0; i < kFrames; ++i) {
-    if (hal::Status s = sensor.read(slot); !s) {
+    if (Status s = sensor.read(slot); !s) {
       seq.error = uri + ": frame " + std::to_string(i) + ": " + s.message();
       return;
     }

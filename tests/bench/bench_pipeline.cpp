@@ -68,11 +68,11 @@ struct Sequence {
 };
 
 void load_sequence(hal::DepthSensor& sensor, std::string_view uri, std::size_t frames, Sequence& seq) {
-  if (hal::Status s = sensor.open(uri); !s) {
+  if (Status s = sensor.open(uri); !s) {
     seq.error = std::string(uri) + ": " + s.message();
     return;
   }
-  if (hal::Status s = sensor.intrinsics(seq.K_input); !s) {
+  if (Status s = sensor.intrinsics(seq.K_input); !s) {
     seq.error = std::string(uri) + ": " + s.message();
     return;
   }
@@ -91,12 +91,12 @@ void load_sequence(hal::DepthSensor& sensor, std::string_view uri, std::size_t f
 
   hal::DepthFrame slot;
   slot.allocate(sensor.mode());
-  if (hal::Status s = sensor.start(); !s) {
+  if (Status s = sensor.start(); !s) {
     seq.error = std::string(uri) + ": " + s.message();
     return;
   }
   for (std::size_t i = 0; i < frames; ++i) {
-    if (hal::Status s = sensor.read(slot); !s) {
+    if (Status s = sensor.read(slot); !s) {
       seq.error = std::string(uri) + ": frame " + std::to_string(i) + ": " + s.message();
       return;
     }

@@ -195,7 +195,7 @@ TEST(Fakenect, CorruptFrameIsDroppedAndCounted) {
     ASSERT_TRUE(kinect.read_for(got, 5000).is_ok());
     EXPECT_EQ(got.depth_mm.at(320, 240), lut[602]) << "the corrupt frame was skipped";
     EXPECT_EQ(got.index, 1u);
-    EXPECT_EQ(kinect.read_for(got, 5000).code(), hal::StatusCode::end_of_stream);
+    EXPECT_EQ(kinect.read_for(got, 5000).code(), StatusCode::end_of_stream);
     EXPECT_EQ(kinect.counters().corrupt_dropped, 1u);
     return;
   }

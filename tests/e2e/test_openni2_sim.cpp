@@ -112,7 +112,7 @@ TEST(OpenNI2SimChild, StreamsTheSourceFramesExactlyWithTheirTimestamps) {
   ASSERT_TRUE(tum.start().is_ok());
   for (int i = 0; i < 10; ++i) {
     ASSERT_TRUE(tum.read(want).is_ok());
-    const hal::Status s = sensor.read_for(got, 2000);
+    const Status s = sensor.read_for(got, 2000);
     ASSERT_TRUE(s.is_ok()) << s.message();
     EXPECT_EQ(got.index, static_cast<std::uint64_t>(i));
     EXPECT_EQ(got.timestamp_s, want.timestamp_s) << "frame " << i;
@@ -127,8 +127,8 @@ TEST(OpenNI2SimChild, AModeTheDeviceLacksIsAnErrorListingItsModes) {
   SKIP_UNLESS_CHILD();
   hal::openni2::OpenNI2DepthSensor sensor;
   ASSERT_TRUE(sensor.open("openni2:scanforge-sim://0").is_ok());
-  const hal::Status s = sensor.select_mode({320, 240, 30, hal::PixelFormat::depth_mm});
-  EXPECT_EQ(s.code(), hal::StatusCode::invalid_argument);
+  const Status s = sensor.select_mode({320, 240, 30, hal::PixelFormat::depth_mm});
+  EXPECT_EQ(s.code(), StatusCode::invalid_argument);
   EXPECT_NE(s.message().find("has no mode 320x240@30 depth_mm (it has 640x480@30 depth_mm)"), std::string::npos)
       << s.message();
   EXPECT_EQ(s.message().find('\n'), std::string::npos);
@@ -138,10 +138,10 @@ TEST(OpenNI2SimChild, RegistrationAndColourTheDeviceLacksAreUnsupported) {
   SKIP_UNLESS_CHILD();
   hal::openni2::OpenNI2DepthSensor sensor;
   ASSERT_TRUE(sensor.open("openni2").is_ok());
-  EXPECT_EQ(sensor.set_depth_to_color_registration(true).code(), hal::StatusCode::unsupported);
+  EXPECT_EQ(sensor.set_depth_to_color_registration(true).code(), StatusCode::unsupported);
   EXPECT_TRUE(sensor.set_depth_to_color_registration(false).is_ok());
   std::vector<hal::DepthMode> modes;
-  EXPECT_EQ(sensor.list_color_modes(modes).code(), hal::StatusCode::unsupported);
+  EXPECT_EQ(sensor.list_color_modes(modes).code(), StatusCode::unsupported);
 }
 
 TEST(OpenNI2SimChild, RecordsWithOpenNIRecorderAndPlaysBackTheSameFramesAndTimes) {
@@ -162,12 +162,12 @@ TEST(OpenNI2SimChild, RecordsWithOpenNIRecorderAndPlaysBackTheSameFramesAndTimes
       ASSERT_TRUE(recorder.write(frame).is_ok());
     }
     ASSERT_TRUE(sensor.stop().is_ok());
-    const hal::Status closed = recorder.close();
+    const Status closed = recorder.close();
     ASSERT_TRUE(closed.is_ok()) << closed.message();
   }
   // Played by OpenNI2's own file driver.
   hal::openni2::OpenNI2DepthSensor player;
-  const hal::Status opened = player.open("oni:" + file);
+  const Status opened = player.open("oni:" + file);
   ASSERT_TRUE(opened.is_ok()) << opened.message();
   EXPECT_TRUE(player.is_file());
   EXPECT_EQ(player.stream_length(), static_cast<std::uint64_t>(kFrames));
@@ -175,14 +175,14 @@ TEST(OpenNI2SimChild, RecordsWithOpenNIRecorderAndPlaysBackTheSameFramesAndTimes
   got.allocate(player.mode());
   ASSERT_TRUE(player.start().is_ok());
   for (int i = 0; i < kFrames; ++i) {
-    const hal::Status s = player.read(got);
+    const Status s = player.read(got);
     ASSERT_TRUE(s.is_ok()) << s.message();
     EXPECT_EQ(got.timestamp_s, sent[i].timestamp_s) << "frame " << i;  // the TUM clock, to the microsecond
     ASSERT_TRUE(std::equal(sent[i].depth_mm.data(), sent[i].depth_mm.data() + sent[i].depth_mm.size(),
                            got.depth_mm.data()))
         << "frame " << i;
   }
-  EXPECT_EQ(player.read(got).code(), hal::StatusCode::end_of_stream);
+  EXPECT_EQ(player.read(got).code(), StatusCode::end_of_stream);
   // The first frame's time is the clip's first depth timestamp, as depth.txt has it.
   EXPECT_EQ(sent[0].device_timestamp_us, 1305031229528784u);
 }
@@ -207,7 +207,7 @@ TEST(OpenNI2SimChild, RecordsAFrameCaughtBeforeTheFirstReadWithTheRightTimes) {
     ASSERT_TRUE(sensor.read(second).is_ok());
     ASSERT_TRUE(recorder.write(second).is_ok());
     ASSERT_TRUE(sensor.stop().is_ok());
-    const hal::Status closed = recorder.close();
+    const Status closed = recorder.close();
     ASSERT_TRUE(closed.is_ok()) << closed.message();
   }
   hal::openni2::OpenNI2DepthSensor player;
@@ -232,12 +232,12 @@ TEST(OpenNI2SimChild, ReportsDisconnectedAfterTheSourceEnds) {
   slot.allocate(sensor.mode());
   ASSERT_TRUE(sensor.start().is_ok());
   for (int i = 0; i < 6; ++i) ASSERT_TRUE(sensor.read_for(slot, 2000).is_ok()) << i;
-  const hal::Status s = sensor.read_for(slot, 2000);
-  EXPECT_EQ(s.code(), hal::StatusCode::disconnected) << s.message();
+  const Status s = sensor.read_for(slot, 2000);
+  EXPECT_EQ(s.code(), StatusCode::disconnected) << s.message();
   EXPECT_NE(s.message().find("disconnected after 6 frames"), std::string::npos) << s.message();
   // Gone for good: opening again finds no device, and says so on one line.
-  const hal::Status again = sensor.open("openni2");
-  EXPECT_EQ(again.code(), hal::StatusCode::not_found);
+  const Status again = sensor.open("openni2");
+  EXPECT_EQ(again.code(), StatusCode::not_found);
   EXPECT_EQ(again.message().find('\n'), std::string::npos);
 }
 
@@ -265,7 +265,7 @@ TEST(OpenNI2SimChild, DropsAndCountsShortFrames) {
         << "frame " << i;
   }
   EXPECT_EQ(sensor.counters().corrupt_dropped, 2u);  // frames 2 and 4 so far
-  EXPECT_EQ(sensor.read_for(got, 2000).code(), hal::StatusCode::disconnected);
+  EXPECT_EQ(sensor.read_for(got, 2000).code(), StatusCode::disconnected);
   EXPECT_EQ(sensor.counters().corrupt_dropped, 3u);
 }
 

@@ -2,7 +2,7 @@
 // rendered ground truth, and mesh error against the scene's analytic signed distance.
 #include <gtest/gtest.h>
 
-#include "firmware/allocation_counter.hpp"
+#include "base/allocation_counter.hpp"
 #include "hal/synthetic/depth_sensor_synthetic.hpp"
 #include "pipeline/pipeline.hpp"
 #include "trajectory_error.hpp"
@@ -33,7 +33,7 @@ ScanOutcome scan_synthetic(const std::string& uri, const pipe::PipelineConfig& c
   std::vector<Eigen::Vector3d> truth, estimate;
   pipe::Pose T_scene_from_world = pipe::Pose::Identity();
   while (sensor.read(slot).is_ok()) {
-    fw::AllocationScope scope;
+    AllocationScope scope;
     const pipe::FrameResult r = pipeline.process(slot.depth_mm.view());
     out.allocations += scope.count();
     out.tracked += r.track.state == pipe::TrackingState::ok;

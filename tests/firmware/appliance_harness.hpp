@@ -18,9 +18,9 @@
 
 #include "firmware/appliance/appliance.hpp"
 #include "firmware/appliance/open_later_sensor.hpp"
-#include "firmware/bus/channels.hpp"
-#include "firmware/bus/mesh_chunks.hpp"
-#include "firmware/bus/messages.hpp"
+#include "bus/channels.hpp"
+#include "bus/mesh_chunks.hpp"
+#include "bus/messages.hpp"
 #include "firmware/sources.hpp"
 #include "hal/sim/buttons_sim.hpp"
 #include "hal/sim/leds_sim.hpp"
@@ -62,7 +62,7 @@ class ApplianceHarness {
     fw::SourceOptions source_options;
     if (open_at_boot) {
       sensor_ = std::make_unique<fw::app::OpenLaterSensor>(source_options, hal::ReconnectPolicy{});
-    } else if (hal::Status s = fw::open_source(config_.sensor.uri, source_options, sensor_); !s) {
+    } else if (Status s = fw::open_source(config_.sensor.uri, source_options, sensor_); !s) {
       error = s.message();
       return false;
     }
@@ -73,15 +73,15 @@ class ApplianceHarness {
     }
     write_fd_ = fds[1];
     buttons_ = std::make_unique<hal::sim::ButtonsSim>(config_.buttons.timing);
-    if (hal::Status s = buttons_->open_stream(fds[0], "test buttons", true); !s) {
+    if (Status s = buttons_->open_stream(fds[0], "test buttons", true); !s) {
       error = s.message();
       return false;
     }
     leds_ = std::make_unique<hal::sim::LedsSim>();
     run.exit_when_idle = exit_when_idle_;
     auto tick = run.on_io_tick;
-    run.on_bus_open = [this](fw::bus::LcmBus& bus) { subscribe(bus); };
-    run.on_io_tick = [this, tick](fw::bus::LcmBus& bus) {
+    run.on_bus_open = [this](bus::LcmBus& bus) { subscribe(bus); };
+    run.on_io_tick = [this, tick](bus::LcmBus& bus) {
       std::vector<scanforge::command_t> outgoing;
       {
         std::lock_guard lock(mutex_);
@@ -173,7 +173,7 @@ class ApplianceHarness {
   static std::string last_error(const scanforge::status_t& s) {
     return std::string(reinterpret_cast<const char*>(s.last_error), static_cast<std::size_t>(s.last_error_length));
   }
-  std::vector<fw::bus::MeshReassembler::File> files() {
+  std::vector<bus::MeshReassembler::File> files() {
     std::lock_guard lock(mutex_);
     return files_;
   }
@@ -200,19 +200,19 @@ class ApplianceHarness {
   void line(const std::string& text) {
     if (write_fd_ >= 0) (void)!write(write_fd_, text.data(), text.size());
   }
-  void subscribe(fw::bus::LcmBus& bus) {
-    (void)bus.subscribe(fw::bus::kStatusChannel, [this](const std::string&, const void* data, std::size_t size,
+  void subscribe(bus::LcmBus& bus) {
+    (void)bus.subscribe(bus::kStatusChannel, [this](const std::string&, const void* data, std::size_t size,
                                                         std::int64_t) {
       scanforge::status_t s;
       std::lock_guard lock(mutex_);
-      if (fw::bus::decode_status(data, size, s)) statuses_.push_back(s);
+      if (bus::decode_status(data, size, s)) statuses_.push_back(s);
       else ++bad_messages_;
     });
-    (void)bus.subscribe(fw::bus::kPreviewChannel, [this](const std::string&, const void* data, std::size_t size,
+    (void)bus.subscribe(bus::kPreviewChannel, [this](const std::string&, const void* data, std::size_t size,
                                                          std::int64_t) {
       scanforge::preview_t p;
       std::lock_guard lock(mutex_);
-      if (!fw::bus::decode_preview(data, size, p)) {
+      if (!bus::decode_preview(data, size, p)) {
         ++bad_messages_;
         return;
       }
@@ -221,18 +221,18 @@ class ApplianceHarness {
       for (auto pixel : p.pixels) lit += pixel != 0;
       if (lit > 100) ++lit_previews_;
     });
-    (void)bus.subscribe(fw::bus::kMeshChannel, [this](const std::string&, const void* data, std::size_t size,
+    (void)bus.subscribe(bus::kMeshChannel, [this](const std::string&, const void* data, std::size_t size,
                                                       std::int64_t) {
       scanforge::mesh_chunk_t chunk;
       std::lock_guard lock(mutex_);
-      if (!fw::bus::decode_mesh_chunk(data, size, chunk)) {
+      if (!bus::decode_mesh_chunk(data, size, chunk)) {
         ++bad_messages_;
         return;
       }
       ++chunks_;
       std::string why;
-      if (reassembler_.add(chunk, &why) == fw::bus::MeshReassembler::Added::completed) {
-        fw::bus::MeshReassembler::File file;
+      if (reassembler_.add(chunk, &why) == bus::MeshReassembler::Added::completed) {
+        bus::MeshReassembler::File file;
         while (reassembler_.take(file)) files_.push_back(std::move(file));
       }
     });
@@ -251,8 +251,8 @@ class ApplianceHarness {
   std::mutex mutex_;
   std::vector<scanforge::status_t> statuses_;
   std::vector<scanforge::command_t> outgoing_;
-  std::vector<fw::bus::MeshReassembler::File> files_;
-  fw::bus::MeshReassembler reassembler_;
+  std::vector<bus::MeshReassembler::File> files_;
+  bus::MeshReassembler reassembler_;
   int previews_ = 0, lit_previews_ = 0, chunks_ = 0, bad_messages_ = 0;
 };
 

@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "firmware/allocation_counter.hpp"
+#include "base/allocation_counter.hpp"
 #include "firmware/appliance/appliance.hpp"
 #include "firmware/appliance/preview.hpp"
 

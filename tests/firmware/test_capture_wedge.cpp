@@ -14,8 +14,6 @@
 namespace sf::fw {
 namespace {
 
-using hal::Status;
-using hal::StatusCode;
 
 // Delivers frames, goes quiet (reads time out) after `wedge_after` of them, and delivers again
 // once the resetter has been called `heals_after_resets` times (never, when 0).

@@ -12,31 +12,39 @@
 namespace sf::fw {
 namespace {
 
-hal::Status none(std::vector<hal::SensorInfo>& out) {
+Status none(std::vector<hal::SensorInfo>& out) {
   out.clear();
-  return hal::Status::ok();
+  return Status::ok();
 }
 
-hal::Status one_camera(std::vector<hal::SensorInfo>& out) {
+Status one_camera(std::vector<hal::SensorInfo>& out) {
   out = {{"openni2:1d27/0601@1/4", "PrimeSense Carmine 1.09",
           {{640, 480, 30, hal::PixelFormat::depth_mm}, {320, 240, 60, hal::PixelFormat::depth_mm}},
           {{640, 480, 30, hal::PixelFormat::rgb888}}}};
-  return hal::Status::ok();
+  return Status::ok();
 }
 
-hal::Status broken(std::vector<hal::SensorInfo>& out) {
+Status broken(std::vector<hal::SensorInfo>& out) {
   out.clear();
-  return {hal::StatusCode::io_error, "cannot initialise: no\nway"};
+  return {StatusCode::io_error, "cannot initialise: no\nway"};
 }
 
-hal::Status builtin(std::vector<hal::SensorInfo>& out) {
+Status builtin(std::vector<hal::SensorInfo>& out) {
   out = {{"synthetic:tabletop", "Synthetic tabletop scene", {{640, 480, 30, hal::PixelFormat::depth_mm}}, {}}};
-  return hal::Status::ok();
+  return Status::ok();
+}
+
+using Enumerate = Status (*)(std::vector<hal::SensorInfo>&);
+SourceScheme device_scheme(const char* name, Enumerate enumerate) {
+  return {name, name, "", nullptr, nullptr, enumerate, true, nullptr};
+}
+SourceScheme builtin_scheme(const char* name, Enumerate enumerate) {
+  return {name, name, "", nullptr, nullptr, enumerate, false, nullptr};
 }
 
 TEST(Devices, NoHardwareSaysSoNamingEveryBackendTried) {
-  const SourceBackend backends[] = {
-      {"openni2", true, none}, {"freenect", true, none}, {"v4l2", true, broken}, {"synthetic", false, builtin}};
+  const SourceScheme backends[] = {device_scheme("openni2", none), device_scheme("freenect", none),
+                                    device_scheme("v4l2", broken), builtin_scheme("synthetic", builtin)};
   std::ostringstream out, err;
   EXPECT_EQ(list_devices(backends, out, err), 0);
   EXPECT_EQ(out.str(),
@@ -48,7 +56,7 @@ TEST(Devices, NoHardwareSaysSoNamingEveryBackendTried) {
 }
 
 TEST(Devices, FoundSensorIsListedWithUriModelAndModes) {
-  const SourceBackend backends[] = {{"openni2", true, one_camera}, {"freenect", true, none}};
+  const SourceScheme backends[] = {device_scheme("openni2", one_camera), device_scheme("freenect", none)};
   std::ostringstream out, err;
   EXPECT_EQ(list_devices(backends, out, err), 0);
   EXPECT_EQ(out.str(),
@@ -61,7 +69,7 @@ TEST(Devices, FoundSensorIsListedWithUriModelAndModes) {
 
 TEST(Devices, RealBackendListIncludesTheSyntheticScenes) {
   bool synthetic = false;
-  for (const SourceBackend& b : source_backends()) synthetic = synthetic || std::string(b.name) == "synthetic";
+  for (const SourceScheme& s : source_schemes()) synthetic = synthetic || (std::string(s.name) == "synthetic" && s.enumerate);
   EXPECT_TRUE(synthetic);
   std::vector<hal::SensorInfo> all;
   ASSERT_TRUE(enumerate_sources(all));
@@ -106,7 +114,7 @@ TEST(Devices, GpioChipsAreListedOrTheirAbsenceSaid) {
 
 TEST(Devices, RealBoardChipsMatchDevGpiochipNodes) {
   std::vector<hal::gpiod::GpioChipInfo> chips;
-  const hal::Status s = hal::gpiod::list_chips(chips);
+  const Status s = hal::gpiod::list_chips(chips);
   std::size_t nodes = 0;
   std::error_code ec;
   for (const auto& entry : std::filesystem::directory_iterator("/dev", ec))

@@ -22,7 +22,7 @@ void produce(FrameRing& ring, int count, std::chrono::microseconds gap) {
     ring.end_write();
     std::this_thread::sleep_for(gap);
   }
-  ring.close({hal::StatusCode::end_of_stream, "end"});
+  ring.close({StatusCode::end_of_stream, "end"});
 }
 
 TEST(FrameRing, LosslessDeliversEveryFrameInOrderToASlowConsumer) {
@@ -40,7 +40,7 @@ TEST(FrameRing, LosslessDeliversEveryFrameInOrderToASlowConsumer) {
   ASSERT_EQ(seen.size(), 40u);
   for (std::size_t i = 0; i < seen.size(); ++i) EXPECT_EQ(seen[i], i);
   EXPECT_EQ(ring.dropped(), 0u);
-  EXPECT_EQ(ring.closing_status().code(), hal::StatusCode::end_of_stream);
+  EXPECT_EQ(ring.closing_status().code(), StatusCode::end_of_stream);
 }
 
 TEST(FrameRing, LiveNeverBlocksTheProducerAndCountsEveryDrop) {
@@ -108,7 +108,7 @@ TEST(FrameRing, FramesBeforeAnErrorAreDeliveredThenTheErrorIsKept) {
   }
   ring.begin_write();
   ring.abort_write();  // the third read failed
-  ring.close({hal::StatusCode::corrupt_data, "frame 2: bad PNG"});
+  ring.close({StatusCode::corrupt_data, "frame 2: bad PNG"});
   int delivered = 0;
   while (hal::DepthFrame* frame = ring.begin_read()) {
     EXPECT_EQ(frame->index, static_cast<std::uint64_t>(delivered));
@@ -116,7 +116,7 @@ TEST(FrameRing, FramesBeforeAnErrorAreDeliveredThenTheErrorIsKept) {
     ring.end_read();
   }
   EXPECT_EQ(delivered, 2);
-  EXPECT_EQ(ring.closing_status().code(), hal::StatusCode::corrupt_data);
+  EXPECT_EQ(ring.closing_status().code(), StatusCode::corrupt_data);
   EXPECT_EQ(ring.closing_status().message(), "frame 2: bad PNG");
 }
 

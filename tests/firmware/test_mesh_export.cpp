@@ -20,7 +20,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-#include "firmware/atomic_file.hpp"
+#include "base/atomic_file.hpp"
 
 namespace sf::fw {
 namespace {
@@ -97,7 +97,7 @@ std::string expected_ply_header(std::size_t vertices, std::size_t faces) {
 
 TEST_F(MeshExport, PlyRoundTripsWithTheExactHeader) {
   const pipe::Mesh mesh = make_mesh();
-  const hal::Status status = write_mesh(mesh, path("m.ply"));
+  const Status status = write_mesh(mesh, path("m.ply"));
   ASSERT_TRUE(status.is_ok()) << status.message();
   const std::string bytes = read_all(path("m.ply"));
   const std::string header = expected_ply_header(mesh.vertices.size(), mesh.triangles.size());
@@ -116,7 +116,7 @@ TEST_F(MeshExport, PlyRoundTripsWithTheExactHeader) {
 
 TEST_F(MeshExport, StlHasOneFiftyByteFacetPerTriangleWithItsNormal) {
   const pipe::Mesh mesh = make_mesh();
-  const hal::Status status = write_mesh(mesh, path("m.stl"));
+  const Status status = write_mesh(mesh, path("m.stl"));
   ASSERT_TRUE(status.is_ok()) << status.message();
   const std::string bytes = read_all(path("m.stl"));
   ASSERT_EQ(bytes.size(), 84 + 50 * mesh.triangles.size());
@@ -136,7 +136,7 @@ TEST_F(MeshExport, StlHasOneFiftyByteFacetPerTriangleWithItsNormal) {
 
 TEST_F(MeshExport, ObjRoundTripsExactly) {
   const pipe::Mesh mesh = make_mesh();
-  const hal::Status status = write_mesh(mesh, path("m.obj"));
+  const Status status = write_mesh(mesh, path("m.obj"));
   ASSERT_TRUE(status.is_ok()) << status.message();
   std::istringstream in(read_all(path("m.obj")));
   pipe::Mesh back;
@@ -183,15 +183,15 @@ TEST_F(MeshExport, ExtensionIsCaseInsensitive) {
 }
 
 TEST_F(MeshExport, UnknownExtensionIsAnErrorNamingIt) {
-  const hal::Status status = write_mesh(make_mesh(), path("m.xyz"));
+  const Status status = write_mesh(make_mesh(), path("m.xyz"));
   ASSERT_FALSE(status.is_ok());
-  EXPECT_EQ(status.code(), hal::StatusCode::invalid_argument);
+  EXPECT_EQ(status.code(), StatusCode::invalid_argument);
   EXPECT_NE(status.message().find(path("m.xyz")), std::string::npos) << status.message();
   EXPECT_NE(status.message().find("'.xyz'"), std::string::npos) << status.message();
   EXPECT_EQ(status.message().find('\n'), std::string::npos);
   EXPECT_TRUE(entries().empty()) << "nothing may be written";
 
-  const hal::Status none = write_mesh(make_mesh(), path("scan.d/mesh"));
+  const Status none = write_mesh(make_mesh(), path("scan.d/mesh"));
   ASSERT_FALSE(none.is_ok());
   EXPECT_NE(none.message().find("no file extension"), std::string::npos) << none.message();
 }
@@ -205,7 +205,7 @@ TEST_F(MeshExport, OverwritesAnExistingTarget) {
 
 TEST_F(MeshExport, NewFileGetsTheUmaskModeAndAReplacedFileKeepsItsMode) {
   const mode_t old_mask = umask(027);
-  const hal::Status fresh = write_mesh(make_mesh(), path("new.ply"));
+  const Status fresh = write_mesh(make_mesh(), path("new.ply"));
   umask(old_mask);
   ASSERT_TRUE(fresh.is_ok()) << fresh.message();
   struct stat st {};
@@ -275,14 +275,14 @@ TEST_F(MeshExport, ExistingTargetSurvivesAWriteThatFailsHalfWay) {
     mesh.normals.emplace_back(0.0f, 0.0f, 1.0f);
   }
   for (std::uint32_t i = 0; i + 2 < 20000; i += 3) mesh.triangles.push_back({i, i + 1, i + 2});
-  hal::Status status;
+  Status status;
   {
     FileSizeLimit limit(4096);
     ASSERT_TRUE(limit.ok()) << "cannot set RLIMIT_FSIZE";
     status = write_mesh(mesh, target);
   }
   ASSERT_FALSE(status.is_ok());
-  EXPECT_EQ(status.code(), hal::StatusCode::io_error);
+  EXPECT_EQ(status.code(), StatusCode::io_error);
   EXPECT_EQ(status.message(), "cannot write mesh " + target + ": " + std::strerror(EFBIG));
   EXPECT_EQ(read_all(target), "precious");
   EXPECT_EQ(entries(), std::vector<std::string>{"m.ply"}) << "the temporary file must be removed";
@@ -293,23 +293,23 @@ TEST_F(MeshExport, InvalidMeshIsRejectedBeforeTouchingTheTarget) {
   { std::ofstream(target) << "precious"; }
   pipe::Mesh mesh = make_mesh();
   mesh.triangles.push_back({0, 1, 9});
-  const hal::Status status = write_mesh(mesh, target);
+  const Status status = write_mesh(mesh, target);
   ASSERT_FALSE(status.is_ok());
-  EXPECT_EQ(status.code(), hal::StatusCode::invalid_argument);
+  EXPECT_EQ(status.code(), StatusCode::invalid_argument);
   EXPECT_NE(status.message().find("triangle 4 refers to vertex 9"), std::string::npos) << status.message();
   EXPECT_EQ(read_all(target), "precious");
   EXPECT_EQ(entries().size(), 1u);
 
   mesh = make_mesh();
   mesh.normals.pop_back();
-  const hal::Status normals = write_mesh(mesh, target);
+  const Status normals = write_mesh(mesh, target);
   ASSERT_FALSE(normals.is_ok());
   EXPECT_NE(normals.message().find("5 vertices but 4 normals"), std::string::npos) << normals.message();
 }
 
 TEST_F(MeshExport, MissingDirectoryIsAnErrorNamingThePath) {
   const std::string target = path("no/such/dir/m.ply");
-  const hal::Status status = write_mesh(make_mesh(), target);
+  const Status status = write_mesh(make_mesh(), target);
   ASSERT_FALSE(status.is_ok());
   EXPECT_EQ(status.message(), "cannot write mesh " + target + ": " + std::strerror(ENOENT));
 }
@@ -319,10 +319,10 @@ TEST(MeshExportStream, DiskFullIsReportedAsNoSpaceLeftOnDevice) {
   for (const MeshFormat format : {MeshFormat::ply, MeshFormat::stl, MeshFormat::obj}) {
     std::FILE* full = std::fopen("/dev/full", "wb");
     ASSERT_NE(full, nullptr) << std::strerror(errno);
-    const hal::Status status = write_mesh(make_mesh(), format, full, "/dev/full");
+    const Status status = write_mesh(make_mesh(), format, full, "/dev/full");
     std::fclose(full);
     ASSERT_FALSE(status.is_ok());
-    EXPECT_EQ(status.code(), hal::StatusCode::io_error);
+    EXPECT_EQ(status.code(), StatusCode::io_error);
     EXPECT_EQ(status.message(), "cannot write mesh /dev/full: No space left on device");
   }
 }
@@ -332,7 +332,7 @@ TEST(MeshExportStream, EmptyMeshIsAValidFile) {
   std::size_t size = 0;
   std::FILE* memory = open_memstream(&data, &size);
   ASSERT_NE(memory, nullptr);
-  const hal::Status status = write_mesh(pipe::Mesh{}, MeshFormat::ply, memory, "memory");
+  const Status status = write_mesh(pipe::Mesh{}, MeshFormat::ply, memory, "memory");
   std::fclose(memory);
   const std::string bytes(data, size);
   std::free(data);

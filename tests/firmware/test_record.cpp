@@ -50,8 +50,8 @@ TEST(RecordFormats, DispatchMakesOniAndFolderRecordersAndNamesUnknownFormats) {
   EXPECT_NE(recorder, nullptr);
   EXPECT_TRUE(make_recorder("folder", recorder).is_ok());
   EXPECT_NE(recorder, nullptr);
-  const hal::Status s = make_recorder("avi", recorder);
-  EXPECT_EQ(s.code(), hal::StatusCode::invalid_argument);
+  const Status s = make_recorder("avi", recorder);
+  EXPECT_EQ(s.code(), StatusCode::invalid_argument);
   EXPECT_EQ(s.message(), "record --format 'avi': unknown format (use oni, fakenect or folder)");
   EXPECT_EQ(recorder, nullptr);
 }

@@ -7,13 +7,13 @@
 #include <vector>
 
 #include "fuzz_common.hpp"
-#include "hal/status.hpp"
+#include "base/status.hpp"
 
 namespace sf::fuzz {
 
 // A rejection is corrupt_data, one line, starting with the type's name.
-inline void check_rejection(const hal::Status& s, std::string_view type) {
-  check(s.code() == hal::StatusCode::corrupt_data, "decoder error is not corrupt_data", s.message());
+inline void check_rejection(const Status& s, std::string_view type) {
+  check(s.code() == StatusCode::corrupt_data, "decoder error is not corrupt_data", s.message());
   check_one_line(s.message(), "decoder error is not one line");
   check(s.message().starts_with(std::string(type) + ": "), "decoder error does not name the type", s.message());
 }
@@ -39,7 +39,7 @@ void check_reencodes(const Message& message, const std::uint8_t* data, std::size
 template <typename Message, typename Decode>
 bool decode_checked(Decode decode, const std::uint8_t* data, std::size_t size, Message& out, std::string_view type) {
   const std::vector<std::uint8_t> before = encoded(out);
-  const hal::Status s = decode(data, size, out);
+  const Status s = decode(data, size, out);
   if (!s) {
     check_rejection(s, type);
     check(encoded(out) == before, "failed decode changed its output");

@@ -1,4 +1,4 @@
-// Fuzzes sf::fw::bus::decode_command, and CommandVerifier on the commands it accepts. The input
+// Fuzzes sf::bus::decode_command, and CommandVerifier on the commands it accepts. The input
 // is a run of messages (fuzz_lcm.hpp: for_each_frame) checked by one verifier, against a model
 // of the per-sender nonces (kMaxSenders, least recently seen forgotten first).
 // Invariants: a rejection is corrupt_data, one line naming the type, output unchanged; an
@@ -12,20 +12,20 @@
 #include <utility>
 #include <vector>
 
-#include "firmware/bus/command_auth.hpp"
-#include "firmware/bus/messages.hpp"
+#include "bus/command_auth.hpp"
+#include "bus/messages.hpp"
 #include "fuzz_lcm.hpp"
 
 namespace {
 
 using scanforge::command_t;
-using sf::fw::bus::CommandVerdict;
-using sf::fw::bus::CommandVerifier;
+using sf::bus::CommandVerdict;
+using sf::bus::CommandVerifier;
 
 constexpr std::int64_t kMaxAgeUs = 5'000'000;
 
-sf::fw::bus::CommandKey fuzz_key() {
-  sf::fw::bus::CommandKey key;
+sf::bus::CommandKey fuzz_key() {
+  sf::bus::CommandKey key;
   key.bytes.fill(0x42);
   return key;
 }
@@ -57,7 +57,7 @@ std::int64_t too_late(std::int64_t utime) {
 }
 
 void check_verifier(CommandVerifier& verifier, NonceModel& model, const command_t& command) {
-  const sf::fw::bus::CommandKey key = fuzz_key();
+  const sf::bus::CommandKey key = fuzz_key();
   command_t ours = command;
   sign_command(ours, key);
   const bool signed_by_key = command.mac == ours.mac && command.mac_size == ours.mac_size;
@@ -68,7 +68,7 @@ void check_verifier(CommandVerifier& verifier, NonceModel& model, const command_
   if (signed_by_key) {
     const bool fresh = model.fresh(command.sender, command.nonce);
     sf::fuzz::check(as_sent == (fresh ? CommandVerdict::accepted : CommandVerdict::replayed),
-                    "verdict on a signed command differs from the model", sf::fw::bus::to_string(as_sent));
+                    "verdict on a signed command differs from the model", sf::bus::to_string(as_sent));
     if (fresh) model.accept(command.sender, command.nonce);
   }
 
@@ -76,7 +76,7 @@ void check_verifier(CommandVerifier& verifier, NonceModel& model, const command_
   const CommandVerdict signed_now = verifier.check(ours, ours.utime);
   const bool fresh = model.fresh(ours.sender, ours.nonce);
   sf::fuzz::check(signed_now == (fresh ? CommandVerdict::accepted : CommandVerdict::replayed),
-                  "verdict on our signed copy differs from the model", sf::fw::bus::to_string(signed_now));
+                  "verdict on our signed copy differs from the model", sf::bus::to_string(signed_now));
   if (fresh) model.accept(ours.sender, ours.nonce);
   sf::fuzz::check(verifier.check(ours, ours.utime) == CommandVerdict::replayed, "a second copy is not replayed");
 }
@@ -89,10 +89,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   sf::fuzz::for_each_frame(data, size, [&](const std::uint8_t* frame, std::size_t frame_size) {
     command_t command{};  // lcm-gen leaves the numbers uninitialized otherwise
     command.sender = "sentinel";
-    if (!sf::fuzz::decode_checked(sf::fw::bus::decode_command, frame, frame_size, command, "SCANFORGE_COMMAND")) return;
+    if (!sf::fuzz::decode_checked(sf::bus::decode_command, frame, frame_size, command, "SCANFORGE_COMMAND")) return;
     sf::fuzz::check(command.command >= command_t::START && command.command <= command_t::RESEND, "unknown command");
     sf::fuzz::check(command.mac_size == 0 || command.mac_size == 32, "mac_size neither 0 nor 32");
-    sf::fuzz::check(command.sender.size() <= sf::fw::bus::kMaxSenderBytes, "sender too long");
+    sf::fuzz::check(command.sender.size() <= sf::bus::kMaxSenderBytes, "sender too long");
     if (command.command == command_t::RESEND) {
       sf::fuzz::check(command.first_chunk >= 0 && command.first_chunk <= command.last_chunk, "bad RESEND range");
     }

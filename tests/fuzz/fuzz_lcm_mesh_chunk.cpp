@@ -1,4 +1,4 @@
-// Fuzzes sf::fw::bus::decode_mesh_chunk, and MeshReassembler on the chunks it accepts. The input
+// Fuzzes sf::bus::decode_mesh_chunk, and MeshReassembler on the chunks it accepts. The input
 // is a run of messages (fuzz_lcm.hpp: for_each_frame), so that meshes of several chunks, in any
 // order, with duplicates and lies, reach the reassembler.
 // Invariants: a rejection is corrupt_data, one line naming the type, output unchanged; an
@@ -7,14 +7,14 @@
 // gaps lie inside their meshes, and every file it completes has the claimed size and CRC.
 #include <string>
 
-#include "firmware/bus/mesh_chunks.hpp"
-#include "firmware/bus/messages.hpp"
+#include "bus/mesh_chunks.hpp"
+#include "bus/messages.hpp"
 #include "fuzz_lcm.hpp"
 
 namespace {
 
 using scanforge::mesh_chunk_t;
-using sf::fw::bus::MeshReassembler;
+using sf::bus::MeshReassembler;
 
 // Small enough for libFuzzer's -malloc_limit_mb=256 even when a mesh completes.
 constexpr std::int64_t kFuzzMaxMeshBytes = 16 << 20;
@@ -27,7 +27,7 @@ void check_chunk(const mesh_chunk_t& c) {
   sf::fuzz::check(!c.file_name.empty() && c.file_name.size() <= 255 && c.file_name.find('/') == std::string::npos &&
                       c.file_name != "." && c.file_name != "..",
                   "accepted file name is not a base name", c.file_name);
-  sf::fuzz::check(sf::fw::bus::crc32_of(c.data.data(), c.data.size()) == static_cast<std::uint32_t>(c.crc32),
+  sf::fuzz::check(sf::bus::crc32_of(c.data.data(), c.data.size()) == static_cast<std::uint32_t>(c.crc32),
                   "accepted chunk fails its CRC");
 }
 
@@ -45,7 +45,7 @@ void check_reassembler(MeshReassembler& r, const mesh_chunk_t& chunk) {
     sf::fuzz::check(static_cast<std::int64_t>(file.bytes.size()) <= kFuzzMaxMeshBytes, "file over the cap");
     if (file.mesh_id == chunk.mesh_id) {
       sf::fuzz::check(static_cast<std::int64_t>(file.bytes.size()) == chunk.total_bytes, "file of another size");
-      sf::fuzz::check(sf::fw::bus::crc32_of(file.bytes.data(), file.bytes.size()) ==
+      sf::fuzz::check(sf::bus::crc32_of(file.bytes.data(), file.bytes.size()) ==
                           static_cast<std::uint32_t>(chunk.file_crc32),
                       "file fails its CRC");
     }
@@ -59,7 +59,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   sf::fuzz::for_each_frame(data, size, [&](const std::uint8_t* frame, std::size_t frame_size) {
     mesh_chunk_t chunk{};  // lcm-gen leaves the numbers uninitialized otherwise
     chunk.file_name = "sentinel";
-    if (!sf::fuzz::decode_checked(sf::fw::bus::decode_mesh_chunk, frame, frame_size, chunk, "SCANFORGE_MESH chunk")) {
+    if (!sf::fuzz::decode_checked(sf::bus::decode_mesh_chunk, frame, frame_size, chunk, "SCANFORGE_MESH chunk")) {
       return;
     }
     check_chunk(chunk);

@@ -16,8 +16,8 @@
 
 namespace {
 
-using sf::hal::Status;
-using sf::hal::StatusCode;
+using sf::Status;
+using sf::StatusCode;
 using sf::hal::replay::PngDepthDecoder;
 using sf::hal::replay::PngHeader;
 

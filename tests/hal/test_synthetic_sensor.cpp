@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 #include "hal/synthetic/depth_sensor_synthetic.hpp"
 
 namespace sf::hal::synthetic {

@@ -7,8 +7,8 @@
 #include <sstream>
 
 #include "encoded.hpp"
-#include "firmware/bus/channels.hpp"
-#include "firmware/bus/mesh_chunks.hpp"
+#include "bus/channels.hpp"
+#include "bus/mesh_chunks.hpp"
 #include "scanmon/monitor.hpp"
 
 namespace sf::scanmon {
@@ -46,8 +46,8 @@ scanforge::status_t status_in(std::int8_t state) {
   return status;
 }
 
-fw::bus::ChunkingOptions chunks_of(int max_data) {
-  fw::bus::ChunkingOptions options;
+bus::ChunkingOptions chunks_of(int max_data) {
+  bus::ChunkingOptions options;
   options.max_data = max_data;
   return options;
 }
@@ -66,7 +66,7 @@ std::vector<std::uint8_t> file_bytes(const fs::path& path) {
 TEST_F(MonitorTest, PrintsEveryStateChangeAsItsOwnLine) {
   Monitor monitor({}, console_);
   for (int state : {0, 1, 1, 2, 2, 5, 6, 1})
-    feed(monitor, fw::bus::kStatusChannel, status_in(static_cast<std::int8_t>(state)));
+    feed(monitor, bus::kStatusChannel, status_in(static_cast<std::int8_t>(state)));
   const std::string out = out_.str();
   EXPECT_NE(out.find("state boot\n"), std::string::npos) << out;
   EXPECT_NE(out.find("state boot -> idle\n"), std::string::npos) << out;
@@ -83,8 +83,8 @@ TEST_F(MonitorTest, PrintsANewErrorOnce) {
   const std::string error = "disk full";
   status.last_error_length = static_cast<std::int16_t>(error.size());
   std::copy(error.begin(), error.end(), status.last_error);
-  feed(monitor, fw::bus::kStatusChannel, status);
-  feed(monitor, fw::bus::kStatusChannel, status);
+  feed(monitor, bus::kStatusChannel, status);
+  feed(monitor, bus::kStatusChannel, status);
   const std::string out = out_.str();
   EXPECT_EQ(out.find("error disk full\n"), out.rfind("error disk full\n")) << out;
   EXPECT_NE(out.find("error disk full\n"), std::string::npos) << out;
@@ -94,7 +94,7 @@ TEST_F(MonitorTest, MalformedMessagesAreCountedAndNamedNeverFatal) {
   Monitor monitor(meshes_into(dir_), console_);
   const std::uint8_t garbage[7] = {1, 2, 3, 4, 5, 6, 7};
   for (const char* channel :
-       {fw::bus::kStatusChannel, fw::bus::kPreviewChannel, fw::bus::kMeshChannel, fw::bus::kCommandChannel})
+       {bus::kStatusChannel, bus::kPreviewChannel, bus::kMeshChannel, bus::kCommandChannel})
     monitor.on_message(channel, garbage, sizeof(garbage), 0);
   scanforge::mesh_chunk_t chunk{};
   chunk.file_name = "a.ply";
@@ -102,7 +102,7 @@ TEST_F(MonitorTest, MalformedMessagesAreCountedAndNamedNeverFatal) {
   chunk.size = 3;
   chunk.data = {1, 2, 3};
   chunk.crc32 = 12345;  // wrong
-  feed(monitor, fw::bus::kMeshChannel, chunk);
+  feed(monitor, bus::kMeshChannel, chunk);
   EXPECT_EQ(monitor.malformed(), 5);
   const std::string err = err_.str();
   for (const char* channel : {"SCANFORGE_STATUS", "SCANFORGE_PREVIEW", "SCANFORGE_MESH", "SCANFORGE_COMMAND"})
@@ -118,8 +118,8 @@ TEST_F(MonitorTest, SavesEachPreviewAsAGreyPng) {
   preview.width = scanforge::preview_t::WIDTH;
   preview.height = scanforge::preview_t::HEIGHT;
   for (std::size_t i = 0; i < sizeof(preview.pixels); ++i) preview.pixels[i] = static_cast<std::uint8_t>(i * 7);
-  feed(monitor, fw::bus::kPreviewChannel, preview);
-  feed(monitor, fw::bus::kPreviewChannel, preview);
+  feed(monitor, bus::kPreviewChannel, preview);
+  feed(monitor, bus::kPreviewChannel, preview);
   ASSERT_EQ(monitor.previews_saved(), 2) << err_.str();
   EXPECT_TRUE(fs::exists(dir_ / "preview-000001.png"));
 
@@ -138,11 +138,11 @@ TEST_F(MonitorTest, ReassemblesOutOfOrderChunksIntoTheExactFile) {
   std::vector<std::uint8_t> file(200'000);
   for (std::size_t i = 0; i < file.size(); ++i) file[i] = static_cast<std::uint8_t>((i * 2654435761u) >> 13);
   std::vector<scanforge::mesh_chunk_t> chunks;
-  ASSERT_TRUE(fw::bus::make_mesh_chunks(file, 3, "scan-20261216-190501.ply", 1, {}, chunks));
+  ASSERT_TRUE(bus::make_mesh_chunks(file, 3, "scan-20261216-190501.ply", 1, {}, chunks));
   ASSERT_GE(chunks.size(), 4u);
   Monitor monitor(meshes_into(dir_), console_);
-  for (std::size_t i = chunks.size(); i-- > 0;) feed(monitor, fw::bus::kMeshChannel, chunks[i]);
-  feed(monitor, fw::bus::kMeshChannel, chunks[0]);  // a late duplicate
+  for (std::size_t i = chunks.size(); i-- > 0;) feed(monitor, bus::kMeshChannel, chunks[i]);
+  feed(monitor, bus::kMeshChannel, chunks[0]);  // a late duplicate
   EXPECT_EQ(monitor.meshes_written(), 1);
   EXPECT_EQ(monitor.malformed(), 0) << err_.str();
   EXPECT_EQ(file_bytes(dir_ / "scan-20261216-190501.ply"), file);
@@ -154,9 +154,9 @@ TEST_F(MonitorTest, ReassemblesOutOfOrderChunksIntoTheExactFile) {
 TEST_F(MonitorTest, AnIncompleteMeshIsReportedWithItsMissingChunks) {
   std::vector<std::uint8_t> file(5 * 1000, 42);
   std::vector<scanforge::mesh_chunk_t> chunks;
-  ASSERT_TRUE(fw::bus::make_mesh_chunks(file, 9, "a.stl", 1, chunks_of(1000), chunks));
+  ASSERT_TRUE(bus::make_mesh_chunks(file, 9, "a.stl", 1, chunks_of(1000), chunks));
   Monitor monitor(meshes_into(dir_), console_);
-  for (std::size_t i : {0u, 1u, 3u}) feed(monitor, fw::bus::kMeshChannel, chunks[i]);
+  for (std::size_t i : {0u, 1u, 3u}) feed(monitor, bus::kMeshChannel, chunks[i]);
   monitor.report_incomplete();
   EXPECT_EQ(monitor.meshes_written(), 0);
   EXPECT_NE(err_.str().find("mesh 9 incomplete: chunks 2..2 missing"), std::string::npos) << err_.str();

@@ -6,11 +6,11 @@
 #include <fstream>
 #include <sstream>
 
-#include "firmware/bus/channels.hpp"
-#include "firmware/bus/command_auth.hpp"
-#include "firmware/bus/lcm_bus.hpp"
-#include "firmware/bus/mesh_chunks.hpp"
-#include "firmware/bus/messages.hpp"
+#include "bus/channels.hpp"
+#include "bus/command_auth.hpp"
+#include "bus/lcm_bus.hpp"
+#include "bus/mesh_chunks.hpp"
+#include "bus/messages.hpp"
 #include "scanmon/monitor.hpp"
 
 namespace sf::scanmon {
@@ -21,7 +21,7 @@ namespace fs = std::filesystem;
 // The appliance's side of the exchange, as far as this test needs it.
 class TestPublisher {
  public:
-  TestPublisher(fw::bus::LcmBus& bus, const fw::bus::CommandKey& key, std::vector<scanforge::mesh_chunk_t> chunks)
+  TestPublisher(bus::LcmBus& bus, const bus::CommandKey& key, std::vector<scanforge::mesh_chunk_t> chunks)
       : bus_(bus), verifier_(key, 10'000'000), chunks_(std::move(chunks)) {}
 
   void publish_all_but_every_fifth() {
@@ -33,9 +33,9 @@ class TestPublisher {
 
   void answer(const void* data, std::size_t size) {
     scanforge::command_t command;
-    ASSERT_TRUE(fw::bus::decode_command(data, size, command));
-    const fw::bus::CommandVerdict verdict = verifier_.check(command, fw::bus::wall_utime());
-    if (verdict != fw::bus::CommandVerdict::accepted) {
+    ASSERT_TRUE(bus::decode_command(data, size, command));
+    const bus::CommandVerdict verdict = verifier_.check(command, bus::wall_utime());
+    if (verdict != bus::CommandVerdict::accepted) {
       ++refused;
       return;
     }
@@ -49,8 +49,8 @@ class TestPublisher {
   int refused = 0;
 
  private:
-  fw::bus::LcmBus& bus_;
-  fw::bus::CommandVerifier verifier_;
+  bus::LcmBus& bus_;
+  bus::CommandVerifier verifier_;
   std::vector<scanforge::mesh_chunk_t> chunks_;
 };
 
@@ -59,20 +59,20 @@ TEST(ScanmonResend, MissingChunksAreRequestedSignedAndTheFileCompletesByteIdenti
   fs::remove_all(dir);
   fs::create_directories(dir);
 
-  fw::bus::CommandKey key;
+  bus::CommandKey key;
   for (std::size_t i = 0; i < key.bytes.size(); ++i) key.bytes[i] = static_cast<std::uint8_t>(i * 11 + 5);
   std::vector<std::uint8_t> file(23 * 1000 + 17);
   for (std::size_t i = 0; i < file.size(); ++i) file[i] = static_cast<std::uint8_t>(i ^ (i >> 8));
   std::vector<scanforge::mesh_chunk_t> chunks;
-  fw::bus::ChunkingOptions chunking;
+  bus::ChunkingOptions chunking;
   chunking.max_data = 1000;
-  ASSERT_TRUE(fw::bus::make_mesh_chunks(file, 41, "scan-test.ply", fw::bus::wall_utime(), chunking, chunks));
+  ASSERT_TRUE(bus::make_mesh_chunks(file, 41, "scan-test.ply", bus::wall_utime(), chunking, chunks));
   ASSERT_EQ(chunks.size(), 24u);  // chunks 4, 9, 14 and 19 are lost at first
 
-  fw::bus::LcmBus bus;
+  bus::LcmBus bus;
   ASSERT_TRUE(bus.open("memq://"));
   TestPublisher appliance(bus, key, chunks);
-  ASSERT_TRUE(bus.subscribe(fw::bus::kCommandChannel, [&](const std::string&, const void* data, std::size_t size,
+  ASSERT_TRUE(bus.subscribe(bus::kCommandChannel, [&](const std::string&, const void* data, std::size_t size,
                                                           std::int64_t) { appliance.answer(data, size); }));
   std::ostringstream out, err;
   Console console(out, err, false);
@@ -88,10 +88,10 @@ TEST(ScanmonResend, MissingChunksAreRequestedSignedAndTheFileCompletesByteIdenti
       }));
 
   appliance.publish_all_but_every_fifth();
-  const std::int64_t give_up = fw::bus::wall_utime() + 5'000'000;
-  while (monitor.meshes_written() == 0 && fw::bus::wall_utime() < give_up) {
+  const std::int64_t give_up = bus::wall_utime() + 5'000'000;
+  while (monitor.meshes_written() == 0 && bus::wall_utime() < give_up) {
     (void)bus.handle(10);
-    monitor.poll(fw::bus::wall_utime());
+    monitor.poll(bus::wall_utime());
   }
   ASSERT_EQ(monitor.meshes_written(), 1) << err.str();
   EXPECT_GE(appliance.resends, 1);

@@ -5,7 +5,7 @@
 namespace sf::scanmon {
 namespace {
 
-using Missing = fw::bus::MeshReassembler::Missing;
+using Missing = bus::MeshReassembler::Missing;
 
 constexpr ResendTiming kTiming{.idle_us = 300, .first_backoff_us = 100, .max_backoff_us = 400};
 

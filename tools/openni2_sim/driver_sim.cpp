@@ -25,7 +25,7 @@
 #include <string_view>
 
 #include "hal/depth_sensor.hpp"
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 #include "hal/replay/depth_sensor_folder.hpp"
 #include "hal/replay/depth_sensor_tum.hpp"
 #include "hal/synthetic/depth_sensor_synthetic.hpp"
@@ -42,7 +42,7 @@ constexpr const char* kShortEveryEnv = "SCANFORGE_SIM_SHORT_EVERY";
 constexpr const char* kDeviceUri = "scanforge-sim://0";
 constexpr int kMaxDepthMm = 65535;  // every uint16 is a depth: the .oni codec stays lossless
 
-hal::Status open_source(const std::string& uri, std::unique_ptr<hal::DepthSensor>& out) {
+Status open_source(const std::string& uri, std::unique_ptr<hal::DepthSensor>& out) {
   const std::string_view scheme = std::string_view(uri).substr(0, uri.find(':'));
   if (scheme == "tum") {
     out = std::make_unique<hal::replay::TumDepthSensor>();
@@ -51,8 +51,8 @@ hal::Status open_source(const std::string& uri, std::unique_ptr<hal::DepthSensor
   } else if (scheme == "synthetic") {
     out = std::make_unique<hal::synthetic::SyntheticDepthSensor>();
   } else {
-    return {hal::StatusCode::invalid_argument,
-            std::string(kSourceEnv) + " " + hal::quote_text(uri) + ": unknown scheme (use tum:DIR, folder:DIR or synthetic:NAME)"};
+    return {StatusCode::invalid_argument,
+            std::string(kSourceEnv) + " " + quote_text(uri) + ": unknown scheme (use tum:DIR, folder:DIR or synthetic:NAME)"};
   }
   return out->open(uri);
 }
@@ -135,10 +135,10 @@ class SimDriver final : public oni::driver::DriverBase {
     DriverBase::initialize(connected, disconnected, state_changed, cookie);
     const char* uri = std::getenv(kSourceEnv);
     if (uri == nullptr || *uri == '\0') return fail(std::string(kSourceEnv) + " is not set (the source to simulate)");
-    if (hal::Status s = open_source(uri, sensor_); !s) return fail(s.message());
+    if (Status s = open_source(uri, sensor_); !s) return fail(s.message());
     const hal::DepthMode mode = sensor_->mode();
     slot_.allocate(mode);
-    if (hal::Status s = sensor_->intrinsics(intrinsics_); !s) return fail(s.message());
+    if (Status s = sensor_->intrinsics(intrinsics_); !s) return fail(s.message());
     mode_ = {ONI_PIXEL_FORMAT_DEPTH_1_MM, mode.width, mode.height, mode.fps};
     if (const char* every = std::getenv(kShortEveryEnv); every != nullptr) short_every_ = std::atoi(every);
 
@@ -178,10 +178,10 @@ class SimDriver final : public oni::driver::DriverBase {
   bool short_frame(int n) const { return short_every_ > 0 && n % short_every_ == 0; }
 
   // The source has no more frames (or failed): the camera is "unplugged".
-  void report_gone(const hal::Status& why) {
+  void report_gone(const Status& why) {
     if (gone_) return;
     gone_ = true;
-    if (why.code() != hal::StatusCode::end_of_stream) std::fprintf(stderr, "scanforge sim: %s\n", why.message().c_str());
+    if (why.code() != StatusCode::end_of_stream) std::fprintf(stderr, "scanforge sim: %s\n", why.message().c_str());
     deviceDisconnected(&info_);
   }
 
@@ -212,7 +212,7 @@ SimDevice::SimDevice(SimDriver& driver) : driver_(driver), mode_(driver.mode()) 
 
 OniStatus SimStream::start() {
   std::lock_guard<std::mutex> lock(driver_.mutex());
-  if (hal::Status s = driver_.sensor().start(); !s) return ONI_STATUS_ERROR;
+  if (Status s = driver_.sensor().start(); !s) return ONI_STATUS_ERROR;
   started_ = true;
   return ONI_STATUS_OK;
 }
@@ -232,7 +232,7 @@ void SimStream::produce() {
   std::lock_guard<std::mutex> lock(driver_.mutex());
   if (!started_) return;
   hal::DepthFrame& slot = driver_.slot();
-  if (hal::Status s = driver_.sensor().read(slot); !s) {
+  if (Status s = driver_.sensor().read(slot); !s) {
     started_ = false;
     driver_.report_gone(s);
     return;

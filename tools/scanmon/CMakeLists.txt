@@ -1,6 +1,6 @@
 # scanmon, the laptop-side monitor (CONTRACTS.md): the logic is the library sf_scanmon
 # (include/scanmon/, src/), unit-tested by tests/scanmon/; main.cpp only parses and runs.
-scanforge_library(NAME sf_scanmon DIR ${CMAKE_CURRENT_SOURCE_DIR} DEPS sf_firmware PNG::PNG)
+scanforge_library(NAME sf_scanmon DIR ${CMAKE_CURRENT_SOURCE_DIR} DEPS sf_bus sf_base PNG::PNG CLI11::CLI11)
 add_executable(scanmon main.cpp)
 target_link_libraries(scanmon PRIVATE sf_scanmon)
 install(TARGETS scanmon)

@@ -9,7 +9,7 @@
 
 #include "firmware/frame_ring.hpp"
 #include "hal/depth_sensor.hpp"
-#include "hal/usb/usb_devices.hpp"
+#include "hal/usb_device.hpp"
 
 namespace sf::fw {
 

@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "hal/depth_sensor.hpp"
-#include "hal/status.hpp"
+#include "base/status.hpp"
 
 namespace sf::fw {
 
@@ -37,7 +37,7 @@ class FrameRing {
   void end_write();    // publishes the slot begin_write() gave
   void abort_write();  // gives it back unpublished (the read failed)
   // No more frames will come: status says why (end_of_stream, or the error that stopped capture).
-  void close(hal::Status status);
+  void close(Status status);
 
   // Consumer. The next frame: waits for one; nullptr when the ring is closed and drained, and
   // closing_status() then says why.
@@ -53,7 +53,7 @@ class FrameRing {
   // The consumer is done (an error, or enough frames): the producer's waits return nullptr.
   void stop();
 
-  hal::Status closing_status() const;
+  Status closing_status() const;
   std::uint64_t dropped() const;
   std::uint64_t published() const;
 
@@ -70,7 +70,7 @@ class FrameRing {
   std::size_t fifo_head_ = 0, fifo_size_ = 0;
   int writing_ = -1, reading_ = -1;
   bool closed_ = false, stopped_ = false;
-  hal::Status closing_status_;
+  Status closing_status_;
   std::uint64_t dropped_ = 0, published_ = 0;
   mutable std::mutex mutex_;
   std::condition_variable slot_freed_, frame_ready_;

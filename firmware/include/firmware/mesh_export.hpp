@@ -10,7 +10,7 @@
 #include <cstdio>
 #include <string>
 
-#include "hal/status.hpp"
+#include "base/status.hpp"
 #include "pipeline/mesh.hpp"
 
 namespace sf::fw {
@@ -19,21 +19,21 @@ enum class MeshFormat { ply, stl, obj };
 
 // The format named by the path's extension, case-insensitive (.ply, .stl, .obj). An unknown or
 // missing extension is invalid_argument, naming the path and the extension.
-hal::Status mesh_format_for_path(const std::string& path, MeshFormat& format_out);
+Status mesh_format_for_path(const std::string& path, MeshFormat& format_out);
 
 // Checks that the mesh can be written: one normal per vertex, indices in range, finite values,
 // counts that fit the formats' 32-bit fields. name is used in the message only.
-hal::Status check_mesh(const pipe::Mesh& mesh, const std::string& name);
+Status check_mesh(const pipe::Mesh& mesh, const std::string& name);
 
 // Writes the mesh to path atomically: a temporary file beside it is written, flushed, synced
 // and renamed over path. On any failure path is untouched (an earlier file survives) and the
 // temporary is removed. Errors are one line naming path and the cause, e.g.
 // "cannot write mesh out/m.ply: No space left on device".
-hal::Status write_mesh(const pipe::Mesh& mesh, const std::string& path);
+Status write_mesh(const pipe::Mesh& mesh, const std::string& path);
 
 // Lower level: writes the mesh to an open stream and flushes it (no sync, no close).
 // name stands for the stream in messages.
-hal::Status write_mesh(const pipe::Mesh& mesh, MeshFormat format, std::FILE* file,
+Status write_mesh(const pipe::Mesh& mesh, MeshFormat format, std::FILE* file,
                        const std::string& name);
 
 }  // namespace sf::fw

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "hal/frame_recorder.hpp"
-#include "hal/status.hpp"
+#include "base/status.hpp"
 
 namespace sf::fw {
 
@@ -23,7 +23,7 @@ struct RecordOptions {
 std::string default_record_format(const std::string& uri);
 
 // The one place where a --format name becomes a recorder; unknown names are invalid_argument.
-hal::Status make_recorder(const std::string& format, std::unique_ptr<hal::FrameRecorder>& out);
+Status make_recorder(const std::string& format, std::unique_ptr<hal::FrameRecorder>& out);
 
 // Returns the exit code: 0 when the recording is complete, 1 on any error (one line on
 // stderr). The recording is made under a temporary name beside --out and renamed into place

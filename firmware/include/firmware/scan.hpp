@@ -16,6 +16,7 @@ struct ScanOptions {
   std::string stats_path;        // empty = not written
   bool realtime = false;         // pace a file source at 30 Hz and drop frames like a live sensor
   bool quiet = false;            // no progress line (it shows only when stderr is a terminal)
+  bool skip_bad_frames = false;  // a replay drops and counts a corrupt frame, as a live sensor does
 };
 
 // Returns the process exit code: 0 on success, 1 on any error (one line on stderr).

@@ -1,13 +1,16 @@
 #pragma once
-// The one place where a depth backend is picked: from the --source URI's scheme, at start-up.
+// The one place that knows the --source schemes: one table entry per scheme (name, how to open
+// it, live or file, its devices, its USB device, its help text). open_source, `scanforge
+// devices`, `auto`, the capture policy, the wedge watch and --help all read the table.
 #include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "hal/depth_sensor.hpp"
 #include "hal/reconnecting_sensor.hpp"
-#include "hal/usb/usb_devices.hpp"
+#include "hal/usb_device.hpp"
 
 namespace sf::fw {
 
@@ -18,23 +21,38 @@ struct SourceOptions {
 // The default when --source is not given: the built-in synthetic scene.
 inline constexpr const char* kDefaultSource = "synthetic:tabletop";
 
-// Makes and opens the backend for uri ("synthetic:NAME", "tum:DIR", "folder:DIR", ...).
-// "auto" opens the first device that a hardware backend finds (source_backends() order).
-hal::Status open_source(const std::string& uri, const SourceOptions& options, std::unique_ptr<hal::DepthSensor>& out);
-
-// Whether the URI names a live sensor (openni2, freenect, v4l2), which delivers frames at its
-// own rate whether or not we keep up, rather than a file or the synthetic scene.
-bool is_live_source(const std::string& uri);
-
-// One backend that `scanforge devices` asks. hardware: a device backend, whose finding nothing
-// means "no sensor plugged in"; else a built-in source (synthetic) that is always there.
-struct SourceBackend {
-  const char* name;
+struct SourceScheme {
+  const char* name;   // "tum": a URI's text before its first ':'
+  const char* usage;  // "tum:DIR", as --help shows it
+  const char* help;   // what it reads, one line for --help
+  // A camera that delivers at its own rate, whether or not we keep up (frames not taken in time
+  // are dropped), rather than a file or the synthetic scene, which wait. nullptr: never live.
+  bool (*live)();
+  // Makes and opens the backend for uri (the whole URI, scheme included).
+  Status (*open)(const std::string& uri, const SourceOptions& options, std::unique_ptr<hal::DepthSensor>& out);
+  // What `scanforge devices` lists for the scheme; nullptr: nothing (files name themselves).
+  Status (*enumerate)(std::vector<hal::SensorInfo>& out);
+  // enumerate finds plugged-in devices (auto tries it, hardware is listed first), rather than
+  // built-in sources that are always there.
   bool hardware;
-  hal::Status (*enumerate)(std::vector<hal::SensorInfo>& out);
+  // The USB device a source of this scheme streams from, for the wedge watch; nullptr: none.
+  Status (*usb_device)(const std::string& uri, hal::usb::UsbDeviceInfo& out);
 };
-// Every enabled backend, hardware first, in the order they are tried.
-std::span<const SourceBackend> source_backends();
+
+// Every scheme, in --help's order; the hardware ones in the order `auto` tries them.
+std::span<const SourceScheme> source_schemes();
+// The entry for uri's scheme, or nullptr.
+const SourceScheme* find_scheme(std::string_view uri);
+// --source's help: one "usage  help" line per scheme.
+std::string source_schemes_help();
+
+// Makes and opens the backend for uri ("synthetic:NAME", "tum:DIR", "folder:DIR", ...). An
+// unknown scheme is one line naming every scheme. "auto" opens the first device that a hardware
+// scheme finds.
+Status open_source(const std::string& uri, const SourceOptions& options, std::unique_ptr<hal::DepthSensor>& out);
+
+// Whether the URI names a live sensor (SourceScheme::live).
+bool is_live_source(const std::string& uri);
 
 // Wraps an opened live sensor in hal::ReconnectingSensor: an unplugged device is reopened when
 // it comes back, corrupt frames are dropped and counted, and each change is one line on stderr.
@@ -44,13 +62,12 @@ inline constexpr hal::ReconnectPolicy kScanReconnectPolicy{100, 2000, 30000};
 std::unique_ptr<hal::DepthSensor> make_reconnecting(std::unique_ptr<hal::DepthSensor> sensor, const std::string& uri,
                                                     const hal::ReconnectPolicy& policy = kScanReconnectPolicy);
 
-// Every enabled backend's devices or streams.
-hal::Status enumerate_sources(std::vector<hal::SensorInfo>& out);
+// Every scheme's devices or streams, hardware first.
+Status enumerate_sources(std::vector<hal::SensorInfo>& out);
 
-// The USB device a live source streams from, for CaptureOptions::wedge: v4l2:/dev/videoN through
-// sysfs; openni2 and freenect as the first known camera of that backend on the bus (the one
-// they open without an explicit device). not_found for other sources and when there is none
-// (a simulated device, nothing plugged in, or no USB access).
-hal::Status usb_device_for_source(const std::string& uri, hal::usb::UsbDeviceInfo& out);
+// The USB device a live source streams from, for CaptureOptions::wedge (SourceScheme::usb_device).
+// not_found for other sources and when there is none (a simulated device, nothing plugged in,
+// or no USB access).
+Status usb_device_for_source(const std::string& uri, hal::usb::UsbDeviceInfo& out);
 
 }  // namespace sf::fw

@@ -8,10 +8,10 @@
 #include <thread>
 #include <utility>
 
-#include "firmware/allocation_counter.hpp"
+#include "base/allocation_counter.hpp"
 #include "firmware/appliance/preview.hpp"
-#include "firmware/bus/lcm_bus.hpp"
-#include "hal/quote.hpp"
+#include "bus/lcm_bus.hpp"
+#include "base/quote.hpp"
 
 namespace sf::fw::app {
 namespace {
@@ -189,7 +189,7 @@ void Appliance::check_sensor() {
   const State s = state_.load();
   if (s != State::scanning && s != State::lost_tracking) return;
   if (ring_.drained()) {
-    const hal::Status why = ring_.closing_status();
+    const Status why = ring_.closing_status();
     set_error("the sensor delivers no more frames (" + why.message() + "); STOP finishes the scan");
     raise(Event::sensor_lost);
   } else if (capture_.sensor_away() && !ring_.has_frame()) {  // the frames read before go first
@@ -201,9 +201,9 @@ void Appliance::check_sensor() {
 void Appliance::poll_buttons() {
   for (int i = 0; i < 8 && !buttons_done_; ++i) {
     hal::ButtonEvent event;
-    const hal::Status s = devices_.buttons.poll(event, 0);
-    if (s.code() == hal::StatusCode::timeout) return;
-    if (s.code() == hal::StatusCode::end_of_stream) {
+    const Status s = devices_.buttons.poll(event, 0);
+    if (s.code() == StatusCode::timeout) return;
+    if (s.code() == StatusCode::end_of_stream) {
       buttons_done_ = true;
       return;
     }

@@ -8,8 +8,9 @@
 #include <utility>
 
 #include "firmware/appliance/appliance.hpp"
+#include "firmware/backends.hpp"
 #include "firmware/sources.hpp"
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 
 namespace sf::fw::app {
 namespace {
@@ -33,7 +34,7 @@ bool Appliance::boot_io(std::string& error) {
   io.max_age_us = static_cast<std::int64_t>(config_.commands.max_age_s * 1e6);
   io.on_open = options_.on_bus_open;
   io.on_tick = options_.on_io_tick;
-  if (hal::Status s = io_.start(std::move(io)); !s) {
+  if (Status s = io_.start(std::move(io)); !s) {
     error = s.message();
     return false;
   }
@@ -50,13 +51,13 @@ bool Appliance::boot_sensor(std::string& error, bool& fatal) {
   fatal = false;
   hal::DepthSensor& sensor = devices_.sensor;
   if (devices_.open_at_boot) {
-    if (hal::Status s = sensor.open(config_.sensor.uri); !s) {
+    if (Status s = sensor.open(config_.sensor.uri); !s) {
       error = s.message();
       return false;
     }
   }
   pipe::Intrinsics K;
-  if (hal::Status s = sensor.intrinsics(K); !s) {
+  if (Status s = sensor.intrinsics(K); !s) {
     error = s.message();
     return false;
   }
@@ -71,14 +72,14 @@ bool Appliance::boot_sensor(std::string& error, bool& fatal) {
   pipeline_config.deadline.enabled = paced;
   pipeline_config.force_scalar = force_scalar_;
   if (!pipeline_.init(pipeline_config, K, &error)) {
-    error = "config: " + error + ", for " + hal::escape_text(config_.sensor.uri) + " (" + std::to_string(K.width) +
+    error = "config: " + error + ", for " + escape_text(config_.sensor.uri) + " (" + std::to_string(K.width) +
             "x" + std::to_string(K.height) + ")";
     fatal = true;
     return false;
   }
   ring_.init(devices_.live_source ? kLiveRingSlots : kReplayRingSlots, sensor.mode(),
              paced ? FrameRing::Policy::drop_oldest : FrameRing::Policy::lossless);
-  if (hal::Status s = sensor.start(); !s) {
+  if (Status s = sensor.start(); !s) {
     error = s.message();
     return false;
   }
@@ -88,20 +89,23 @@ bool Appliance::boot_sensor(std::string& error, bool& fatal) {
   capture.read_timeout_ms = kReadTimeoutMs;
   hal::usb::UsbDeviceInfo usb_device;
   if (devices_.live_source && usb_device_for_source(config_.sensor.uri, usb_device)) {
-    if (!usb_resetter_) usb_resetter_ = hal::usb::make_libusb_resetter();
-    wedge_ = std::make_unique<hal::usb::WedgeRecovery>(usb_device, *usb_resetter_);
-    capture.wedge = wedge_.get();
-    say("scanforge: %s is reset if its frames stop while it stays plugged in", hal::usb::describe(usb_device).c_str());
+    // Tests inject a resetter; a build without libusb has none and resets nothing.
+    if (!usb_resetter_) (void)backends::make_usb_resetter(usb_resetter_);
+    if (usb_resetter_) {
+      wedge_ = std::make_unique<hal::usb::WedgeRecovery>(usb_device, *usb_resetter_);
+      capture.wedge = wedge_.get();
+      say("scanforge: %s is reset if its frames stop while it stays plugged in", hal::usb::describe(usb_device).c_str());
+    }
   }
   capture_.start(sensor, ring_, capture);
 
   const Eigen::Vector3i& cells = pipeline_.volume().resolution();
   say("scanforge: appliance on %s %dx%d, volume %dx%dx%d, kernels %s, %.1f MiB fixed at start-up; "
           "exports to %s",
-          hal::escape_text(config_.sensor.uri).c_str(), K.width, K.height, cells.x(), cells.y(), cells.z(),
+          escape_text(config_.sensor.uri).c_str(), K.width, K.height, cells.x(), cells.y(), cells.z(),
           pipeline_.kernels_name(),
           static_cast<double>(pipeline_.memory_bytes() + ring_.memory_bytes()) / (1024.0 * 1024.0),
-          hal::escape_text(config_.export_files.dir).c_str());
+          escape_text(config_.export_files.dir).c_str());
   return true;
 }
 

@@ -8,9 +8,9 @@
 #include <utility>
 
 #include "firmware/appliance/export_naming.hpp"
-#include "firmware/bus/lcm_bus.hpp"
-#include "firmware/bus/mesh_chunks.hpp"
-#include "hal/quote.hpp"
+#include "bus/lcm_bus.hpp"
+#include "bus/mesh_chunks.hpp"
+#include "base/quote.hpp"
 
 namespace sf::fw::app {
 
@@ -107,7 +107,7 @@ void ExportWorker::write_pending() {
       const std::string wanted = scan_base_name(scan.finished_at);
       scan.base = free_export_base(options_.dir, wanted, options_.formats, reserved);
       if (scan.base.empty()) {
-        error = hal::escape_text(options_.dir) + ": no free name for " + wanted + " (" + wanted + " to " + wanted +
+        error = escape_text(options_.dir) + ": no free name for " + wanted + " (" + wanted + " to " + wanted +
                 "-9999 are taken)";
         std::fprintf(stderr, "scanforge: %s\n", error.c_str());
         break;
@@ -132,13 +132,13 @@ void ExportWorker::write_pending() {
 bool ExportWorker::write_one(Pending& scan, std::size_t format_index, std::string& error) {
   const std::string file_name = scan.base + "." + extension_of(options_.formats[format_index]);
   const std::string path = (std::filesystem::path(options_.dir) / file_name).string();
-  if (hal::Status s = write_mesh(*scan.mesh, path); !s) {
+  if (Status s = write_mesh(*scan.mesh, path); !s) {
     error = s.message();
     std::fprintf(stderr, "scanforge: %s\n", error.c_str());
     return false;
   }
   lines_->say(OutputLines::From::export_worker, "scanforge: exported %s (%zu vertices, %zu triangles)",
-              hal::escape_text(path).c_str(), scan.mesh->vertices.size(), scan.mesh->triangles.size());
+              escape_text(path).c_str(), scan.mesh->vertices.size(), scan.mesh->triangles.size());
   send_chunks(path, file_name);
   return true;
 }
@@ -148,7 +148,7 @@ void ExportWorker::send_chunks(const std::string& path, const std::string& file_
   std::ifstream in(path, std::ios::binary);
   std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (!in.good() && !in.eof()) {
-    std::fprintf(stderr, "scanforge: cannot read back %s to send it: not sent\n", hal::escape_text(path).c_str());
+    std::fprintf(stderr, "scanforge: cannot read back %s to send it: not sent\n", escape_text(path).c_str());
     return;
   }
   auto file = std::make_shared<MeshFile>();
@@ -156,7 +156,7 @@ void ExportWorker::send_chunks(const std::string& path, const std::string& file_
   file->file_name = file_name;
   bus::ChunkingOptions chunking;
   chunking.zstd = options_.zstd;
-  if (hal::Status s = bus::make_mesh_chunks(bytes, file->mesh_id, file_name, bus::wall_utime(), chunking, file->chunks);
+  if (Status s = bus::make_mesh_chunks(bytes, file->mesh_id, file_name, bus::wall_utime(), chunking, file->chunks);
       !s) {
     std::fprintf(stderr, "scanforge: %s: not sent\n", s.message().c_str());
     return;

@@ -5,9 +5,9 @@
 #include <cstdio>
 #include <utility>
 
-#include "firmware/bus/channels.hpp"
-#include "firmware/bus/messages.hpp"
-#include "hal/quote.hpp"
+#include "bus/channels.hpp"
+#include "bus/messages.hpp"
+#include "base/quote.hpp"
 
 namespace sf::fw::app {
 namespace {
@@ -31,13 +31,13 @@ const char* command_name(std::int8_t command) {
 
 }  // namespace
 
-hal::Status IoThread::start(IoOptions options) {
+Status IoThread::start(IoOptions options) {
   finish();
   options_ = std::move(options);
-  if (hal::Status s = bus_.open(options_.url); !s) return s;
+  if (Status s = bus_.open(options_.url); !s) return s;
   if (options_.commands_enabled) {
     verifier_.emplace(options_.key, options_.max_age_us);
-    if (hal::Status s = bus_.subscribe(bus::kCommandChannel, [this](const std::string&, const void* data,
+    if (Status s = bus_.subscribe(bus::kCommandChannel, [this](const std::string&, const void* data,
                                                                      std::size_t size, std::int64_t) {
           on_command(data, size);
         });
@@ -46,7 +46,7 @@ hal::Status IoThread::start(IoOptions options) {
   }
   finishing_ = false;
   thread_ = std::thread([this] { run(); });
-  return hal::Status::ok();
+  return Status::ok();
 }
 
 void IoThread::finish() {
@@ -55,7 +55,7 @@ void IoThread::finish() {
   thread_.join();
 }
 
-void IoThread::count_publish(const hal::Status& status) {
+void IoThread::count_publish(const Status& status) {
   if (status) return;
   if (publish_failures_.fetch_add(1) == 0)  // the first says why; status counts the rest
     std::fprintf(stderr, "scanforge: %s (further failures are counted, not printed)\n", status.message().c_str());
@@ -115,11 +115,11 @@ void IoThread::reject(const std::string& line) {
 
 void IoThread::on_command(const void* data, std::size_t size) {
   scanforge::command_t command;
-  if (hal::Status s = bus::decode_command(data, size, command); !s) {
+  if (Status s = bus::decode_command(data, size, command); !s) {
     reject("remote command rejected: " + s.message());
     return;
   }
-  const std::string sender = hal::quote_text(command.sender);
+  const std::string sender = quote_text(command.sender);
   const bus::CommandVerdict verdict = verifier_->check(command, bus::wall_utime());
   if (verdict != bus::CommandVerdict::accepted) {
     reject(std::string("remote command ") + command_name(command.command) + " from " + sender +

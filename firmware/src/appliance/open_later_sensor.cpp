@@ -2,51 +2,51 @@
 
 #include <utility>
 
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 
 namespace sf::fw::app {
 
-hal::Status OpenLaterSensor::open(std::string_view uri) {
+Status OpenLaterSensor::open(std::string_view uri) {
   uri_ = std::string(uri);
   std::unique_ptr<hal::DepthSensor> sensor;
-  if (hal::Status s = open_source(uri_, options_, sensor); !s) return s;
+  if (Status s = open_source(uri_, options_, sensor); !s) return s;
   if (is_live_source(uri_)) sensor = make_reconnecting(std::move(sensor), uri_, live_policy_);
   inner_ = std::move(sensor);
-  return hal::Status::ok();
+  return Status::ok();
 }
 
-hal::Status OpenLaterSensor::not_open() const {
-  return {hal::StatusCode::not_started, hal::escape_text(uri_) + ": the sensor is not open"};
+Status OpenLaterSensor::not_open() const {
+  return {StatusCode::not_started, escape_text(uri_) + ": the sensor is not open"};
 }
 
-hal::Status OpenLaterSensor::enumerate(std::vector<hal::SensorInfo>& out) {
+Status OpenLaterSensor::enumerate(std::vector<hal::SensorInfo>& out) {
   return inner_ ? inner_->enumerate(out) : not_open();
 }
-hal::Status OpenLaterSensor::list_modes(std::vector<hal::DepthMode>& out) const {
+Status OpenLaterSensor::list_modes(std::vector<hal::DepthMode>& out) const {
   return inner_ ? inner_->list_modes(out) : not_open();
 }
-hal::Status OpenLaterSensor::select_mode(const hal::DepthMode& mode) {
+Status OpenLaterSensor::select_mode(const hal::DepthMode& mode) {
   return inner_ ? inner_->select_mode(mode) : not_open();
 }
-hal::Status OpenLaterSensor::start() { return inner_ ? inner_->start() : not_open(); }
-hal::Status OpenLaterSensor::stop() { return inner_ ? inner_->stop() : not_open(); }
-hal::Status OpenLaterSensor::read(hal::DepthFrame& slot) { return inner_ ? inner_->read(slot) : not_open(); }
-hal::Status OpenLaterSensor::read_for(hal::DepthFrame& slot, int timeout_ms) {
+Status OpenLaterSensor::start() { return inner_ ? inner_->start() : not_open(); }
+Status OpenLaterSensor::stop() { return inner_ ? inner_->stop() : not_open(); }
+Status OpenLaterSensor::read(hal::DepthFrame& slot) { return inner_ ? inner_->read(slot) : not_open(); }
+Status OpenLaterSensor::read_for(hal::DepthFrame& slot, int timeout_ms) {
   return inner_ ? inner_->read_for(slot, timeout_ms) : not_open();
 }
-hal::Status OpenLaterSensor::intrinsics(pipe::Intrinsics& out) const {
+Status OpenLaterSensor::intrinsics(pipe::Intrinsics& out) const {
   return inner_ ? inner_->intrinsics(out) : not_open();
 }
-hal::Status OpenLaterSensor::list_color_modes(std::vector<hal::DepthMode>& out) const {
+Status OpenLaterSensor::list_color_modes(std::vector<hal::DepthMode>& out) const {
   return inner_ ? inner_->list_color_modes(out) : not_open();
 }
-hal::Status OpenLaterSensor::select_color_mode(const hal::DepthMode& mode) {
+Status OpenLaterSensor::select_color_mode(const hal::DepthMode& mode) {
   return inner_ ? inner_->select_color_mode(mode) : not_open();
 }
-hal::Status OpenLaterSensor::color_intrinsics(pipe::Intrinsics& out) const {
+Status OpenLaterSensor::color_intrinsics(pipe::Intrinsics& out) const {
   return inner_ ? inner_->color_intrinsics(out) : not_open();
 }
-hal::Status OpenLaterSensor::set_depth_to_color_registration(bool on) {
+Status OpenLaterSensor::set_depth_to_color_registration(bool on) {
   return inner_ ? inner_->set_depth_to_color_registration(on) : not_open();
 }
 

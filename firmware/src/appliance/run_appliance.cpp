@@ -8,11 +8,10 @@
 
 #include "firmware/appliance/appliance.hpp"
 #include "firmware/appliance/open_later_sensor.hpp"
-#include "firmware/bus/command_auth.hpp"
+#include "bus/command_auth.hpp"
+#include "firmware/backends.hpp"
 #include "firmware/sources.hpp"
-#include "hal/gpiod/buttons_gpiod.hpp"
-#include "hal/gpiod/leds_gpiod.hpp"
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 #include "hal/sim/buttons_sim.hpp"
 #include "hal/sim/leds_sim.hpp"
 
@@ -34,42 +33,22 @@ int fail(const std::string& message) {
   return 1;
 }
 
-hal::Status open_buttons(const ButtonsSettings& b, std::unique_ptr<hal::Buttons>& out) {
-  if (b.backend == ButtonsBackend::gpiod) {
-    auto buttons = std::make_unique<hal::gpiod::GpiodButtons>();
-    hal::gpiod::ButtonsConfig c;
-    c.chip = b.chip;
-    c.lines = b.lines;
-    c.active_low = b.active_low;
-    c.pull_up = b.pull_up;
-    c.timing = b.timing;
-    if (hal::Status s = buttons->open(c); !s) return s;
-    out = std::move(buttons);
-    return hal::Status::ok();
-  }
+Status open_buttons(const ButtonsSettings& b, std::unique_ptr<hal::Buttons>& out) {
+  if (b.backend == ButtonsBackend::gpiod) return backends::open_gpiod_buttons(b, out);
   auto buttons = std::make_unique<hal::sim::ButtonsSim>(b.timing);
-  if (hal::Status s = buttons->open(b.backend == ButtonsBackend::stdin_lines ? "-" : b.script); !s) return s;
+  if (Status s = buttons->open(b.backend == ButtonsBackend::stdin_lines ? "-" : b.script); !s) return s;
   out = std::move(buttons);
-  return hal::Status::ok();
+  return Status::ok();
 }
 
-hal::Status open_leds(const LedsSettings& l, std::unique_ptr<hal::Leds>& out) {
-  if (l.backend == LedsBackend::gpiod) {
-    auto leds = std::make_unique<hal::gpiod::GpiodLeds>();
-    hal::gpiod::LedsConfig c;
-    c.chip = l.chip;
-    c.lines = l.lines;
-    c.active_low = l.active_low;
-    if (hal::Status s = leds->open(c); !s) return s;
-    out = std::move(leds);
-    return hal::Status::ok();
-  }
+Status open_leds(const LedsSettings& l, std::unique_ptr<hal::Leds>& out) {
+  if (l.backend == LedsBackend::gpiod) return backends::open_gpiod_leds(l, out);
   auto leds = std::make_unique<hal::sim::LedsSim>();
   if (!l.log.empty()) {
-    if (hal::Status s = leds->open_log(l.log); !s) return s;
+    if (Status s = leds->open_log(l.log); !s) return s;
   }
   out = std::move(leds);
-  return hal::Status::ok();
+  return Status::ok();
 }
 
 }  // namespace
@@ -86,15 +65,15 @@ int run_appliance(const RunOptions& options) {
   const bool live = is_live_source(config.sensor.uri);
 
   std::unique_ptr<hal::Buttons> buttons;
-  if (hal::Status s = open_buttons(config.buttons, buttons); !s) return fail("buttons: " + s.message());
+  if (Status s = open_buttons(config.buttons, buttons); !s) return fail("buttons: " + s.message());
   std::unique_ptr<hal::Leds> leds;
-  if (hal::Status s = open_leds(config.leds, leds); !s) return fail("leds: " + s.message());
+  if (Status s = open_leds(config.leds, leds); !s) return fail("leds: " + s.message());
 
   ApplianceRunOptions run;
   run.exit_when_idle = options.exit_when_idle;
   if (config.commands.enabled) {
-    if (hal::Status s = bus::load_command_key(config.commands.key_file, run.command_key); !s)
-      return fail(hal::escape_text(options.config_path) + ": commands.key_file: " + s.message());
+    if (Status s = bus::load_command_key(config.commands.key_file, run.command_key); !s)
+      return fail(escape_text(options.config_path) + ": commands.key_file: " + s.message());
   }
 
   Appliance appliance(config, {sensor, *buttons, *leds, hal::SteadyClock::instance(), live, true}, std::move(run));

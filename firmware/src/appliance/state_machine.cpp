@@ -1,7 +1,6 @@
 #include "firmware/appliance/state_machine.hpp"
 
 #include <array>
-#include <cstring>
 
 namespace sf::fw::app {
 namespace {
@@ -57,8 +56,6 @@ constexpr Transition kTable[] = {
     {S::error, E::terminate, S::error, A::shut_down},
 };
 
-constexpr std::array<const char*, kStateCount> kStateNames = {
-    "boot", "idle", "scanning", "lost_tracking", "paused", "finalizing", "exporting", "error"};
 constexpr std::array<const char*, kEventCount> kEventNames = {
     "booted",        "boot_failed",    "start_stop_pressed", "start_stop_long", "reset_pressed",
     "export_pressed", "tracking_lost", "tracking_recovered", "finalized",       "finalized_empty",
@@ -74,20 +71,8 @@ const char* name_of(const std::array<const char*, N>& names, int index) {
 
 }  // namespace
 
-const char* to_string(State state) { return name_of(kStateNames, static_cast<int>(state)); }
 const char* to_string(Event event) { return name_of(kEventNames, static_cast<int>(event)); }
 const char* to_string(Action action) { return name_of(kActionNames, static_cast<int>(action)); }
-
-bool parse_state(const char* name, State& out) {
-  if (!name) return false;
-  for (int i = 0; i < kStateCount; ++i) {
-    if (std::strcmp(name, kStateNames[static_cast<std::size_t>(i)]) == 0) {
-      out = static_cast<State>(i);
-      return true;
-    }
-  }
-  return false;
-}
 
 std::span<const Transition> transitions() { return kTable; }
 

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "hal/status.hpp"
+#include "base/status.hpp"
 
 namespace sf::hal {
 

@@ -6,7 +6,7 @@
 #include <string_view>
 #include <vector>
 
-#include "hal/status.hpp"
+#include "base/status.hpp"
 #include "pipeline/types/image.hpp"
 #include "pipeline/types/intrinsics.hpp"
 #include "pipeline/types/pose.hpp"

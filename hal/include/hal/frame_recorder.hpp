@@ -6,7 +6,7 @@
 #include <string>
 
 #include "hal/depth_sensor.hpp"
-#include "hal/status.hpp"
+#include "base/status.hpp"
 
 namespace sf::hal {
 

@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "hal/status.hpp"
+#include "base/status.hpp"
 
 namespace sf::hal {
 

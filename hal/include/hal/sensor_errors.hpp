@@ -4,7 +4,7 @@
 #include <string_view>
 
 #include "hal/depth_sensor.hpp"
-#include "hal/status.hpp"
+#include "base/status.hpp"
 
 namespace sf::hal {
 

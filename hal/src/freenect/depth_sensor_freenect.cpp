@@ -14,7 +14,7 @@
 #include <thread>
 
 #include "hal/kinect_disparity.hpp"
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 #include "hal/sensor_errors.hpp"
 
 namespace sf::hal::freenect {

@@ -12,7 +12,7 @@
 
 #include "hal/freenect/depth_sensor_freenect.hpp"
 #include "hal/kinect_disparity.hpp"
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 
 namespace sf::hal::freenect {
 namespace {

@@ -7,7 +7,7 @@
 
 #include <gpiod.h>
 
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 
 namespace sf::hal::gpiod {
 

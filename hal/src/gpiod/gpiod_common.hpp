@@ -6,8 +6,8 @@
 
 #include <gpiod.h>
 
-#include "hal/quote.hpp"
-#include "hal/status.hpp"
+#include "base/quote.hpp"
+#include "base/status.hpp"
 
 namespace sf::hal::gpiod {
 

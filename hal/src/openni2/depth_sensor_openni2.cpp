@@ -13,7 +13,7 @@
 #include <system_error>
 
 #include "hal/openni2/frame_recorder_oni.hpp"
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 #include "hal/sensor_errors.hpp"
 
 namespace sf::hal::openni2 {

@@ -8,7 +8,7 @@
 #include <thread>
 
 #include "hal/openni2/depth_sensor_openni2.hpp"
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 
 namespace sf::hal::openni2 {
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <system_error>
 
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 #include "hal/replay/replay_files.hpp"
 
 namespace sf::hal::replay {

@@ -7,8 +7,8 @@
 #include <string>
 #include <system_error>
 
-#include "hal/quote.hpp"
-#include "replay/text_lines.hpp"
+#include "base/quote.hpp"
+#include "base/text_lines.hpp"
 
 namespace sf::hal::replay {
 

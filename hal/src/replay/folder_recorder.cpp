@@ -11,7 +11,7 @@
 #include <system_error>
 #include <vector>
 
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 
 namespace sf::hal::replay {
 namespace fs = std::filesystem;

@@ -12,7 +12,7 @@
 #include <cstring>
 #include <vector>
 
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 
 namespace sf::hal::replay {
 namespace {

@@ -3,7 +3,7 @@
 #include <charconv>
 #include <string>
 
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 
 namespace sf::hal::sim {
 namespace {

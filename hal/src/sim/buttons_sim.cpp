@@ -12,7 +12,7 @@
 #include <iterator>
 #include <sstream>
 
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 
 namespace sf::hal::sim {
 namespace {

@@ -2,7 +2,7 @@
 
 #include <charconv>
 
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 
 namespace sf::hal::sim {
 namespace {

@@ -4,7 +4,7 @@
 #include <cinttypes>
 #include <cstring>
 
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 
 namespace sf::hal::sim {
 

@@ -5,7 +5,7 @@
 #include <charconv>
 #include <optional>
 
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 #include "hal/sensor_errors.hpp"
 
 namespace sf::hal::synthetic {

@@ -14,7 +14,7 @@
 #include <filesystem>
 #include <system_error>
 
-#include "hal/quote.hpp"
+#include "base/quote.hpp"
 #include "hal/sensor_errors.hpp"
 
 namespace sf::hal::v4l2 {

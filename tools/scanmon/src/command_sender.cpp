@@ -36,27 +36,27 @@ std::string default_sender_name() {
   return std::string("scanmon@") + host;
 }
 
-CommandSender::CommandSender(fw::bus::LcmBus& bus, const fw::bus::CommandKey& key, std::string sender)
+CommandSender::CommandSender(bus::LcmBus& bus, const bus::CommandKey& key, std::string sender)
     : bus_(bus), key_(key), sender_(std::move(sender)) {}
 
-hal::Status CommandSender::publish(scanforge::command_t& command) {
-  command.utime = fw::bus::wall_utime();
+Status CommandSender::publish(scanforge::command_t& command) {
+  command.utime = bus::wall_utime();
   command.sender = sender_;
   last_nonce_ = std::max(last_nonce_ + 1, command.utime);
   command.nonce = last_nonce_;
-  fw::bus::sign_command(command, key_);
-  hal::Status status = bus_.publish(command);
+  bus::sign_command(command, key_);
+  Status status = bus_.publish(command);
   if (status) ++sent_;
   return status;
 }
 
-hal::Status CommandSender::send(std::int8_t command_code) {
+Status CommandSender::send(std::int8_t command_code) {
   scanforge::command_t command{};
   command.command = command_code;
   return publish(command);
 }
 
-hal::Status CommandSender::send_resend(std::int64_t mesh_id, std::int32_t first_chunk, std::int32_t last_chunk) {
+Status CommandSender::send_resend(std::int64_t mesh_id, std::int32_t first_chunk, std::int32_t last_chunk) {
   scanforge::command_t command{};
   command.command = scanforge::command_t::RESEND;
   command.mesh_id = mesh_id;

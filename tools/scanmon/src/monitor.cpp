@@ -3,9 +3,9 @@
 #include <cstdio>
 #include <utility>
 
-#include "firmware/atomic_file.hpp"
-#include "firmware/bus/channels.hpp"
-#include "firmware/bus/messages.hpp"
+#include "base/atomic_file.hpp"
+#include "bus/channels.hpp"
+#include "bus/messages.hpp"
 #include "scanmon/preview_png.hpp"
 #include "scanmon/status_text.hpp"
 
@@ -27,20 +27,20 @@ void Monitor::report_malformed(const std::string& channel, const std::string& re
 
 void Monitor::on_message(const std::string& channel, const void* data, std::size_t size, std::int64_t utime) {
   channels_.count(channel, utime);
-  if (channel == fw::bus::kStatusChannel)
+  if (channel == bus::kStatusChannel)
     on_status(data, size);
-  else if (channel == fw::bus::kPreviewChannel)
+  else if (channel == bus::kPreviewChannel)
     on_preview(data, size);
-  else if (channel == fw::bus::kMeshChannel)
+  else if (channel == bus::kMeshChannel)
     on_mesh_chunk(data, size, utime);
-  else if (channel == fw::bus::kCommandChannel)
+  else if (channel == bus::kCommandChannel)
     on_command(data, size);
 }
 
 void Monitor::on_status(const void* data, std::size_t size) {
   scanforge::status_t status;
-  if (hal::Status decoded = fw::bus::decode_status(data, size, status); !decoded)
-    return report_malformed(fw::bus::kStatusChannel, decoded.message());
+  if (Status decoded = bus::decode_status(data, size, status); !decoded)
+    return report_malformed(bus::kStatusChannel, decoded.message());
   if (status.state != last_state_) {
     console_.line(last_state_ < 0 ? "state " + state_name(status.state)
                                   : "state " + state_name(static_cast<std::int8_t>(last_state_)) + " -> " +
@@ -56,48 +56,48 @@ void Monitor::on_status(const void* data, std::size_t size) {
 
 void Monitor::on_preview(const void* data, std::size_t size) {
   scanforge::preview_t preview;
-  if (hal::Status decoded = fw::bus::decode_preview(data, size, preview); !decoded)
-    return report_malformed(fw::bus::kPreviewChannel, decoded.message());
+  if (Status decoded = bus::decode_preview(data, size, preview); !decoded)
+    return report_malformed(bus::kPreviewChannel, decoded.message());
   if (options_.preview_dir.empty()) return;
-  if (hal::Status written = write_preview_png(preview_path(options_.preview_dir, previews_saved_), preview); !written)
+  if (Status written = write_preview_png(preview_path(options_.preview_dir, previews_saved_), preview); !written)
     return console_.error("scanmon: " + written.message());
   ++previews_saved_;
 }
 
 void Monitor::on_command(const void* data, std::size_t size) {
   scanforge::command_t command;
-  if (hal::Status decoded = fw::bus::decode_command(data, size, command); !decoded)
-    return report_malformed(fw::bus::kCommandChannel, decoded.message());
+  if (Status decoded = bus::decode_command(data, size, command); !decoded)
+    return report_malformed(bus::kCommandChannel, decoded.message());
 }
 
 void Monitor::on_mesh_chunk(const void* data, std::size_t size, std::int64_t utime) {
   scanforge::mesh_chunk_t chunk;
-  if (hal::Status decoded = fw::bus::decode_mesh_chunk(data, size, chunk); !decoded)
-    return report_malformed(fw::bus::kMeshChannel, decoded.message());
+  if (Status decoded = bus::decode_mesh_chunk(data, size, chunk); !decoded)
+    return report_malformed(bus::kMeshChannel, decoded.message());
   if (options_.mesh_dir.empty()) return;
   std::string error;
   switch (reassembler_.add(chunk, &error)) {
-    case fw::bus::MeshReassembler::Added::new_chunk: planner_.chunk_stored(chunk.mesh_id, chunk.index, utime); break;
-    case fw::bus::MeshReassembler::Added::completed:
+    case bus::MeshReassembler::Added::new_chunk: planner_.chunk_stored(chunk.mesh_id, chunk.index, utime); break;
+    case bus::MeshReassembler::Added::completed:
       planner_.chunk_stored(chunk.mesh_id, chunk.index, utime);  // other meshes: superseded
       planner_.forget(chunk.mesh_id);
       write_completed_meshes();
       break;
-    case fw::bus::MeshReassembler::Added::duplicate: break;
-    case fw::bus::MeshReassembler::Added::rejected: report_malformed(fw::bus::kMeshChannel, error); break;
+    case bus::MeshReassembler::Added::duplicate: break;
+    case bus::MeshReassembler::Added::rejected: report_malformed(bus::kMeshChannel, error); break;
   }
   planner_.keep_at_most(reassembler_.incomplete());
 }
 
 void Monitor::write_completed_meshes() {
-  fw::bus::MeshReassembler::File file;
+  bus::MeshReassembler::File file;
   while (reassembler_.take(file)) {
     const std::string path = options_.mesh_dir + "/" + file.file_name;
     std::string error;
     const auto write_bytes = [&](std::FILE* out) {
       return file.bytes.empty() || std::fwrite(file.bytes.data(), 1, file.bytes.size(), out) == file.bytes.size();
     };
-    if (!fw::write_file_atomic(path, "mesh", write_bytes, error)) {
+    if (!write_file_atomic(path, "mesh", write_bytes, error)) {
       console_.error("scanmon: " + error);
       continue;
     }
@@ -112,7 +112,7 @@ void Monitor::poll(std::int64_t now_us) {
   for (const auto& run : planner_.due(reassembler_.missing(kMaxRunsPerPoll), now_us)) {
     const std::string what = "mesh " + std::to_string(run.mesh_id) + " chunks " + std::to_string(run.first_chunk) +
                              ".." + std::to_string(run.last_chunk);
-    if (hal::Status sent = resend_->send_resend(run.mesh_id, run.first_chunk, run.last_chunk); !sent)
+    if (Status sent = resend_->send_resend(run.mesh_id, run.first_chunk, run.last_chunk); !sent)
       console_.error("scanmon: cannot request a resend of " + what + ": " + sent.message());
     else
       console_.line("resend " + what);

@@ -4,7 +4,7 @@
 
 #include <cstdio>
 
-#include "firmware/atomic_file.hpp"
+#include "base/atomic_file.hpp"
 
 namespace sf::scanmon {
 
@@ -14,7 +14,7 @@ std::string preview_path(const std::string& dir, long long number) {
   return dir + "/" + name;
 }
 
-hal::Status write_preview_png(const std::string& path, const scanforge::preview_t& preview) {
+Status write_preview_png(const std::string& path, const scanforge::preview_t& preview) {
   // libpng's simplified API: no setjmp, the image described once.
   png_image image{};
   image.version = PNG_IMAGE_VERSION;
@@ -27,8 +27,8 @@ hal::Status write_preview_png(const std::string& path, const scanforge::preview_
     return written && std::fflush(file) == 0;
   };
   std::string error;
-  if (!fw::write_file_atomic(path, "preview", encode, error)) return {hal::StatusCode::io_error, error};
-  return hal::Status::ok();
+  if (!write_file_atomic(path, "preview", encode, error)) return {StatusCode::io_error, error};
+  return Status::ok();
 }
 
 }  // namespace sf::scanmon

@@ -4,7 +4,7 @@
 
 namespace sf::scanmon {
 
-using Missing = fw::bus::MeshReassembler::Missing;
+using Missing = bus::MeshReassembler::Missing;
 
 void ResendPlanner::chunk_stored(std::int64_t mesh_id, std::int32_t index, std::int64_t now_us) {
   for (auto& [id, other] : meshes_)

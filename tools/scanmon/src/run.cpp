@@ -9,8 +9,8 @@
 #include <memory>
 #include <optional>
 
-#include "firmware/bus/command_auth.hpp"
-#include "firmware/bus/lcm_bus.hpp"
+#include "bus/command_auth.hpp"
+#include "bus/lcm_bus.hpp"
 #include "scanmon/command_sender.hpp"
 #include "scanmon/monitor.hpp"
 
@@ -59,7 +59,7 @@ int finish(const Options& options, Monitor& monitor, Console& console, std::ostr
 }
 
 int make_key(const Options& options, Console& console) {
-  if (hal::Status made = fw::bus::make_command_key(options.make_key); !made) {
+  if (Status made = bus::make_command_key(options.make_key); !made) {
     console.error("scanmon: " + made.message());
     return 1;
   }
@@ -68,8 +68,8 @@ int make_key(const Options& options, Console& console) {
 }
 
 int send_one(const Options& options, Console& console) {
-  fw::bus::CommandKey key;
-  if (hal::Status loaded = fw::bus::load_command_key(options.key_file, key); !loaded) {
+  bus::CommandKey key;
+  if (Status loaded = bus::load_command_key(options.key_file, key); !loaded) {
     console.error("scanmon: " + loaded.message());
     return 1;
   }
@@ -78,13 +78,13 @@ int send_one(const Options& options, Console& console) {
     console.error("scanmon: --send: unknown command '" + options.send + "' (start, stop or export)");
     return 1;
   }
-  fw::bus::LcmBus bus;
-  if (hal::Status opened = bus.open(options.lcm_url); !opened) {
+  bus::LcmBus bus;
+  if (Status opened = bus.open(options.lcm_url); !opened) {
     console.error("scanmon: " + opened.message());
     return 1;
   }
   CommandSender sender(bus, key, sender_name(options));
-  if (hal::Status sent = sender.send(command); !sent) {
+  if (Status sent = sender.send(command); !sent) {
     console.error("scanmon: " + sent.message());
     return 1;
   }
@@ -93,23 +93,23 @@ int send_one(const Options& options, Console& console) {
 }
 
 int run_live(const Options& options, Console& console, std::ostream& out) {
-  std::optional<fw::bus::CommandKey> key;
+  std::optional<bus::CommandKey> key;
   if (!options.key_file.empty()) {
     key.emplace();
-    if (hal::Status loaded = fw::bus::load_command_key(options.key_file, *key); !loaded) {
+    if (Status loaded = bus::load_command_key(options.key_file, *key); !loaded) {
       console.error("scanmon: " + loaded.message());
       return 1;
     }
   }
-  fw::bus::LcmBus bus;
-  if (hal::Status opened = bus.open(options.lcm_url); !opened) {
+  bus::LcmBus bus;
+  if (Status opened = bus.open(options.lcm_url); !opened) {
     console.error("scanmon: " + opened.message());
     return 1;
   }
   std::unique_ptr<CommandSender> sender;
   if (key) sender = std::make_unique<CommandSender>(bus, *key, sender_name(options));
   Monitor monitor(monitor_options(options), console, sender.get());
-  const hal::Status subscribed =
+  const Status subscribed =
       bus.subscribe(kChannels, [&](const std::string& channel, const void* data, std::size_t size,
                                    std::int64_t recv_utime) { monitor.on_message(channel, data, size, recv_utime); });
   if (!subscribed) {
@@ -117,15 +117,15 @@ int run_live(const Options& options, Console& console, std::ostream& out) {
     return 1;
   }
   stop_on_signals();
-  const std::int64_t started_us = fw::bus::wall_utime();
+  const std::int64_t started_us = bus::wall_utime();
   const std::int64_t timeout_us = static_cast<std::int64_t>(options.timeout_s * 1e6);
   while (g_stop_requested == 0) {
-    const hal::Status handled = bus.handle(50);
-    if (handled.code() == hal::StatusCode::io_error && g_stop_requested == 0) {
+    const Status handled = bus.handle(50);
+    if (handled.code() == StatusCode::io_error && g_stop_requested == 0) {
       console.error("scanmon: " + handled.message());
       return 1;
     }
-    const std::int64_t now_us = fw::bus::wall_utime();
+    const std::int64_t now_us = bus::wall_utime();
     monitor.poll(now_us);
     if (options.until_meshes > 0 && monitor.meshes_written() >= options.until_meshes) break;
     if (timeout_us > 0 && now_us - started_us >= timeout_us) break;

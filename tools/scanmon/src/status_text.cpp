@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "firmware/appliance/state_machine.hpp"
+#include "bus/appliance_state.hpp"
 
 namespace sf::scanmon {
 
 std::string state_name(std::int8_t state) {
-  if (state < 0 || state >= fw::app::kStateCount) return "state " + std::to_string(state);
-  return fw::app::to_string(static_cast<fw::app::State>(state));
+  if (state < 0 || state >= bus::kApplianceStateCount) return "state " + std::to_string(state);
+  return bus::to_string(static_cast<bus::ApplianceState>(state));
 }
 
 const char* tracking_name(std::int8_t tracking) {

@@ -22,9 +22,9 @@
 #include "firmware/appliance/links.hpp"
 #include "firmware/appliance/output_lines.hpp"
 #include "firmware/appliance/spsc_queue.hpp"
-#include "firmware/bus/command_auth.hpp"
-#include "firmware/bus/lcm_bus.hpp"
-#include "hal/status.hpp"
+#include "bus/command_auth.hpp"
+#include "bus/lcm_bus.hpp"
+#include "base/status.hpp"
 
 namespace sf::fw::app {
 
@@ -45,7 +45,7 @@ class IoThread {
 
   ~IoThread() { finish(); }
   // Opens the bus (io_error naming the URL) and starts the thread.
-  hal::Status start(IoOptions options);
+  Status start(IoOptions options);
   // Publishes what is queued, finishes sending the mesh files, then ends the thread.
   void finish();
 
@@ -66,7 +66,7 @@ class IoThread {
   void on_command(const void* data, std::size_t size);
   void resend(std::int64_t mesh_id, std::int32_t first, std::int32_t last, const std::string& sender);
   void reject(const std::string& line);
-  void count_publish(const hal::Status& status);
+  void count_publish(const Status& status);
 
   IoOptions options_;
   bus::LcmBus bus_;

@@ -18,27 +18,27 @@ class OpenLaterSensor final : public hal::DepthSensor {
       : options_(options), live_policy_(live_policy) {}
 
   // The source's own error when it cannot be opened (again later: nothing is kept).
-  hal::Status open(std::string_view uri) override;
+  Status open(std::string_view uri) override;
   bool is_open() const { return inner_ != nullptr; }
 
-  hal::Status enumerate(std::vector<hal::SensorInfo>& out) override;
-  hal::Status list_modes(std::vector<hal::DepthMode>& out) const override;
-  hal::Status select_mode(const hal::DepthMode& mode) override;
+  Status enumerate(std::vector<hal::SensorInfo>& out) override;
+  Status list_modes(std::vector<hal::DepthMode>& out) const override;
+  Status select_mode(const hal::DepthMode& mode) override;
   hal::DepthMode mode() const override { return inner_ ? inner_->mode() : hal::DepthMode{}; }
-  hal::Status start() override;
-  hal::Status stop() override;
-  hal::Status read(hal::DepthFrame& slot) override;
-  hal::Status read_for(hal::DepthFrame& slot, int timeout_ms) override;
-  hal::Status intrinsics(pipe::Intrinsics& out) const override;
-  hal::Status list_color_modes(std::vector<hal::DepthMode>& out) const override;
-  hal::Status select_color_mode(const hal::DepthMode& mode) override;
-  hal::Status color_intrinsics(pipe::Intrinsics& out) const override;
-  hal::Status set_depth_to_color_registration(bool on) override;
+  Status start() override;
+  Status stop() override;
+  Status read(hal::DepthFrame& slot) override;
+  Status read_for(hal::DepthFrame& slot, int timeout_ms) override;
+  Status intrinsics(pipe::Intrinsics& out) const override;
+  Status list_color_modes(std::vector<hal::DepthMode>& out) const override;
+  Status select_color_mode(const hal::DepthMode& mode) override;
+  Status color_intrinsics(pipe::Intrinsics& out) const override;
+  Status set_depth_to_color_registration(bool on) override;
   hal::SensorCounters counters() const override { return inner_ ? inner_->counters() : hal::SensorCounters{}; }
   std::uint64_t stream_length() const override { return inner_ ? inner_->stream_length() : 0; }
 
  private:
-  hal::Status not_open() const;
+  Status not_open() const;
 
   SourceOptions options_;
   hal::ReconnectPolicy live_policy_;

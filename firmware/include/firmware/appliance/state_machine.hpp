@@ -5,22 +5,15 @@
 #include <cstdint>
 #include <span>
 
+#include "bus/appliance_state.hpp"
+
 namespace sf::fw::app {
 
-// The numbers are status_t.state on the wire: append, never renumber.
-enum class State : std::int8_t {
-  boot,           // opening the sensor, buttons, LEDs and LCM
-  idle,           // READY lit; waiting for START
-  scanning,       // tracking and integrating
-  lost_tracking,  // inside a scan: integration paused, re-raycast from the last good pose
-  paused,         // inside a scan: the sensor is gone; the model is kept until it is back
-  finalizing,     // marching cubes on the model
-  exporting,      // writing PLY/STL, then sending the mesh over LCM
-  error,          // ERROR lit, with a reason; a press of RESET clears it
-};
-inline constexpr int kStateCount = 8;
-const char* to_string(State state);  // "boot", "idle", "scanning", "lost_tracking", ...
-bool parse_state(const char* name, State& out);
+// The states are those SCANFORGE_STATUS carries (bus/appliance_state.hpp).
+using State = bus::ApplianceState;
+inline constexpr int kStateCount = bus::kApplianceStateCount;
+using bus::parse_state;
+using bus::to_string;
 
 enum class Event : std::int8_t {
   booted,              // start-up succeeded (also later: the sensor missing at boot opened)

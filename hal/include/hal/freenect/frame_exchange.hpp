@@ -15,7 +15,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "hal/status.hpp"
+#include "base/status.hpp"
 
 namespace sf::hal::freenect {
 

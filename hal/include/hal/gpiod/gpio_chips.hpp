@@ -4,15 +4,12 @@
 #include <string>
 #include <vector>
 
-#include "hal/status.hpp"
+#include "base/status.hpp"
+#include "hal/gpio_chip.hpp"
 
 namespace sf::hal::gpiod {
 
-struct GpioChipInfo {
-  std::string name;   // "gpiochip0": what config names
-  std::string label;  // the driver's, e.g. "pinctrl-bcm2711"
-  unsigned lines = 0;
-};
+using hal::GpioChipInfo;
 
 // Every chip libgpiod can open (/dev/gpiochip*). ok and empty when there are none; io_error,
 // naming the chip, when one exists but cannot be opened (permissions).

@@ -8,7 +8,7 @@
 #include <memory>
 #include <string>
 
-#include "hal/status.hpp"
+#include "base/status.hpp"
 #include "pipeline/types/image.hpp"
 
 namespace sf::hal::replay {

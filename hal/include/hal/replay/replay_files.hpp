@@ -7,7 +7,7 @@
 #include <string_view>
 #include <vector>
 
-#include "hal/status.hpp"
+#include "base/status.hpp"
 #include "pipeline/types/pose.hpp"
 
 namespace sf::hal::replay {

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "hal/buttons.hpp"
-#include "hal/status.hpp"
+#include "base/status.hpp"
 
 namespace sf::hal::sim {
 

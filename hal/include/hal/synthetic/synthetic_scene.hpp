@@ -31,7 +31,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "hal/status.hpp"
+#include "base/status.hpp"
 #include "hal/synthetic/kinect_noise.hpp"
 #include "pipeline/types/image.hpp"
 #include "pipeline/types/intrinsics.hpp"

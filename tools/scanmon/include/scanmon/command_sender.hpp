@@ -5,8 +5,8 @@
 #include <scanforge/command_t.hpp>
 #include <string>
 
-#include "firmware/bus/command_auth.hpp"
-#include "firmware/bus/lcm_bus.hpp"
+#include "bus/command_auth.hpp"
+#include "bus/lcm_bus.hpp"
 
 namespace sf::scanmon {
 
@@ -18,17 +18,17 @@ std::string default_sender_name();
 
 class CommandSender {
  public:
-  CommandSender(fw::bus::LcmBus& bus, const fw::bus::CommandKey& key, std::string sender);
+  CommandSender(bus::LcmBus& bus, const bus::CommandKey& key, std::string sender);
   // Signs and publishes; io_error when LCM refuses.
-  hal::Status send(std::int8_t command);
-  hal::Status send_resend(std::int64_t mesh_id, std::int32_t first_chunk, std::int32_t last_chunk);
+  Status send(std::int8_t command);
+  Status send_resend(std::int64_t mesh_id, std::int32_t first_chunk, std::int32_t last_chunk);
   int sent() const { return sent_; }
 
  private:
-  hal::Status publish(scanforge::command_t& command);
+  Status publish(scanforge::command_t& command);
 
-  fw::bus::LcmBus& bus_;
-  fw::bus::CommandKey key_;
+  bus::LcmBus& bus_;
+  bus::CommandKey key_;
   std::string sender_;
   std::int64_t last_nonce_ = 0;
   int sent_ = 0;

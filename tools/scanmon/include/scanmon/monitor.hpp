@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-#include "firmware/bus/mesh_chunks.hpp"
+#include "bus/mesh_chunks.hpp"
 #include "scanmon/channel_stats.hpp"
 #include "scanmon/command_sender.hpp"
 #include "scanmon/console.hpp"
@@ -50,7 +50,7 @@ class Monitor {
   Console& console_;
   CommandSender* resend_;
   ChannelStats channels_;
-  fw::bus::MeshReassembler reassembler_;
+  bus::MeshReassembler reassembler_;
   ResendPlanner planner_;
   int last_state_ = -1;  // none seen yet
   std::string last_error_;

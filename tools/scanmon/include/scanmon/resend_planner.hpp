@@ -8,7 +8,7 @@
 #include <map>
 #include <vector>
 
-#include "firmware/bus/mesh_chunks.hpp"
+#include "bus/mesh_chunks.hpp"
 
 namespace sf::scanmon {
 
@@ -32,7 +32,7 @@ class ResendPlanner {
 
   // missing: MeshReassembler::missing(). Returns the runs to ask for now, and starts their
   // back-off.
-  std::vector<fw::bus::MeshReassembler::Missing> due(const std::vector<fw::bus::MeshReassembler::Missing>& missing,
+  std::vector<bus::MeshReassembler::Missing> due(const std::vector<bus::MeshReassembler::Missing>& missing,
                                                      std::int64_t now_us);
 
  private:
