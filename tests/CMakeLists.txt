@@ -67,6 +67,9 @@ add_dependencies(sf_appliance_tests scanforge)
 # if(TARGET ...)).
 if(NOT CMAKE_CROSSCOMPILING AND NOT SCANFORGE_SANITIZE)
   scanforge_tests(scanmon sf_scanmon unit)
+  add_test(NAME Layers.ScanmonLinksNoSensorLibrary
+           COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_no_sensor_libraries.py $<TARGET_FILE:scanmon>)
+  set_tests_properties(Layers.ScanmonLinksNoSensorLibrary PROPERTIES LABELS unit)
   add_subdirectory(e2e/shims)
 endif()
 

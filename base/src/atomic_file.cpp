@@ -105,4 +105,14 @@ bool write_file_atomic(const std::string& path, const char* what,
   return true;
 }
 
+Status create_output_directory(const std::string& dir, const char* what) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(dir, ec)) return Status::ok();
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir))
+    return {StatusCode::io_error, std::string("cannot create ") + what + " " + quote_text(dir) + ": " +
+                                      (ec ? ec.message() : "it is not a directory")};
+  return Status::ok();
+}
+
 }  // namespace sf

@@ -20,7 +20,7 @@ namespace {
 
 constexpr const char* kFormatHint = "; use .ply, .stl or .obj";
 
-Status fail(StatusCode code, const std::string& name, const std::string& cause) {
+Status write_failure(StatusCode code, const std::string& name, const std::string& cause) {
   return {code, "cannot write mesh " + escape_text(name) + ": " + cause};
 }
 
@@ -167,7 +167,7 @@ Status mesh_format_for_path(const std::string& path, MeshFormat& format_out) {
   const std::size_t slash = path.find_last_of('/');
   const std::size_t dot = path.find_last_of('.');
   if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
-    return fail(StatusCode::invalid_argument, path, std::string("no file extension") + kFormatHint);
+    return write_failure(StatusCode::invalid_argument, path, std::string("no file extension") + kFormatHint);
   const std::string extension = path.substr(dot);
   std::string lower = extension;
   for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -178,7 +178,7 @@ Status mesh_format_for_path(const std::string& path, MeshFormat& format_out) {
   } else if (lower == ".obj") {
     format_out = MeshFormat::obj;
   } else {
-    return fail(StatusCode::invalid_argument, path, "unknown extension '" + extension + "'" + kFormatHint);
+    return write_failure(StatusCode::invalid_argument, path, "unknown extension '" + extension + "'" + kFormatHint);
   }
   return Status::ok();
 }
@@ -186,18 +186,18 @@ Status mesh_format_for_path(const std::string& path, MeshFormat& format_out) {
 Status check_mesh(const pipe::Mesh& mesh, const std::string& name) {
   constexpr std::size_t kMaxCount = std::numeric_limits<std::uint32_t>::max();
   if (mesh.normals.size() != mesh.vertices.size())
-    return fail(StatusCode::invalid_argument, name,
+    return write_failure(StatusCode::invalid_argument, name,
                 "the mesh has " + std::to_string(mesh.vertices.size()) + " vertices but " +
                     std::to_string(mesh.normals.size()) + " normals");
   if (mesh.vertices.size() > kMaxCount || mesh.triangles.size() > kMaxCount)
-    return fail(StatusCode::invalid_argument, name, "the mesh has more than 2^32-1 vertices or triangles");
+    return write_failure(StatusCode::invalid_argument, name, "the mesh has more than 2^32-1 vertices or triangles");
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
     if (!mesh.vertices[i].allFinite() || !mesh.normals[i].allFinite())
-      return fail(StatusCode::invalid_argument, name, "vertex " + std::to_string(i) + " is not finite");
+      return write_failure(StatusCode::invalid_argument, name, "vertex " + std::to_string(i) + " is not finite");
   for (std::size_t i = 0; i < mesh.triangles.size(); ++i)
     for (const std::uint32_t index : mesh.triangles[i])
       if (index >= mesh.vertices.size())
-        return fail(StatusCode::invalid_argument, name,
+        return write_failure(StatusCode::invalid_argument, name,
                     "triangle " + std::to_string(i) + " refers to vertex " + std::to_string(index) +
                         " but the mesh has " + std::to_string(mesh.vertices.size()) + " vertices");
   return Status::ok();
@@ -209,7 +209,7 @@ Status write_mesh(const pipe::Mesh& mesh, MeshFormat format, std::FILE* file,
   errno = 0;
   if (write_body(mesh, format, file) && std::fflush(file) == 0) return Status::ok();
   const int err = errno != 0 ? errno : EIO;
-  return fail(StatusCode::io_error, name, std::strerror(err));
+  return write_failure(StatusCode::io_error, name, std::strerror(err));
 }
 
 Status write_mesh(const pipe::Mesh& mesh, const std::string& path) {

@@ -11,6 +11,7 @@
 #include <system_error>
 
 #include "firmware/backends.hpp"
+#include "firmware/fail.hpp"
 #include "firmware/sources.hpp"
 #include "base/quote.hpp"
 #include "hal/replay/folder_recorder.hpp"
@@ -18,11 +19,6 @@
 namespace sf::fw {
 namespace {
 namespace fs = std::filesystem;
-
-int fail(const std::string& message) {
-  std::cerr << "scanforge: " << message << "\n";
-  return 1;
-}
 
 std::string_view scheme_of(const std::string& uri) { return std::string_view(uri).substr(0, uri.find(':')); }
 

@@ -50,6 +50,22 @@ class ApplianceScan : public ::testing::Test {
   fs::path dir_;
 };
 
+TEST_F(ApplianceScan, FileSourceThatEndsSaysStopFinishesTheScanOnlyUntilItIsFinished) {
+  ApplianceHarness h(clip_config(exports().string()));
+  std::string error;
+  ASSERT_TRUE(h.start(error)) << error;
+  ASSERT_TRUE(h.wait_state(State::idle)) << "never idle";
+  h.press(hal::Button::start_stop);
+  ASSERT_TRUE(h.wait_state(State::paused, 60000)) << "the clip never ran out";
+  ASSERT_TRUE(h.wait_error("STOP finishes the scan")) << ApplianceHarness::last_error(h.last_status());
+  h.press(hal::Button::start_stop);
+  EXPECT_EQ(h.join(), 0);
+  const scanforge::status_t last = h.last_status();
+  EXPECT_EQ(last.state, static_cast<int>(State::idle));
+  EXPECT_EQ(last.scans_exported, 1);
+  EXPECT_EQ(ApplianceHarness::last_error(last), "") << "the scan is finished: STOP no longer has anything to finish";
+}
+
 TEST_F(ApplianceScan, StartStopScansExportsAndBroadcastsTheFiles) {
   ApplianceHarness h(clip_config(exports().string()));
   std::string error;

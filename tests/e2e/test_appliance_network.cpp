@@ -43,7 +43,6 @@ class ApplianceNetwork : public ::testing::Test {
   }
 
   std::string scanmon_log(const std::string& log, const std::string& mesh_dir, std::string& out) {
-    fs::create_directories(dir_.path() / mesh_dir);
     const CommandResult r = run_command(std::string(kScanmon) + " --log " + shell_quote(dir_ / log) + " --mesh-dir " +
                                         shell_quote(dir_ / mesh_dir) + " --summary");
     out = r.out;
@@ -82,7 +81,6 @@ std::string live_scan_script(const std::string& config, const std::string& prelo
   const std::string url = shell_quote(kNetnsListenerUrl);
   std::string s;
   s += "lcm-logger -q -f --lcm-url=" + url + " all.lcmlog >logger.out 2>&1 &\nLOGGER=$!\n";
-  s += "mkdir -p live previews\n";
   s += "( " + shell_quote(kScanmon) + " --lcm " + url + " --mesh-dir live --save-previews previews" +
        (with_key ? " --key command.key --sender scanmon@test" : "") +
        " --until-meshes 2 --timeout 60 >live.out 2>live.err & echo $! >live.pid; wait $!; echo $? >live.rc ) &\n";
@@ -165,7 +163,6 @@ TEST_F(ApplianceNetwork, ReplayedAndUnsignedCommandsAreRejectedAndTheScanIsKept)
   const std::string scanmon = shell_quote(kScanmon);
   std::string s;
   s += "lcm-logger -q -f -c SCANFORGE_COMMAND --lcm-url=" + url + " commands.lcmlog >logger.out 2>&1 &\nLOGGER=$!\n";
-  s += "mkdir -p live\n";
   s += "( " + scanmon + " --lcm " + url +
        " --mesh-dir live --until-meshes 2 --timeout 40 >watch.out 2>watch.err & echo $! >watch.pid; wait $!; echo $? "
        ">watch.rc ) &\n";

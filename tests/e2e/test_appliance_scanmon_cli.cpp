@@ -5,6 +5,8 @@
 #include <sys/stat.h>
 
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <lcm/lcm-cpp.hpp>
 #include <regex>
 #include <scanforge/status_t.hpp>
@@ -49,7 +51,17 @@ TEST_F(ScanmonCli, BadCommandLinesAreOneLineErrors) {
   expect_one_line_error(scanmon("--lcm memq:// --send start"), "--send needs --key FILE");
   expect_one_line_error(scanmon("--lcm memq:// --send launch --key k"), "launch");
   expect_one_line_error(scanmon("--lcm memq:// --until-meshes 0"), "--until-meshes");
-  expect_one_line_error(scanmon("--lcm memq:// --mesh-dir nowhere"), "nowhere");
+  { std::ofstream(dir_ / "a-file") << "not a directory"; }
+  expect_one_line_error(scanmon("--lcm memq:// --mesh-dir a-file/meshes"), "cannot create --mesh-dir 'a-file/meshes'");
+  expect_one_line_error(scanmon("--lcm memq:// --save-previews a-file"), "cannot create --save-previews 'a-file'");
+}
+
+TEST_F(ScanmonCli, MissingOutputDirectoriesAreMadeAsTheApplianceMakesItsExportDir) {
+  { lcm::LogFile log(dir_ / "empty.lcmlog", "w"); }
+  const CommandResult r = scanmon("--log empty.lcmlog --mesh-dir new/meshes --save-previews new/previews");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::is_directory(dir_ / "new/meshes"));
+  EXPECT_TRUE(std::filesystem::is_directory(dir_ / "new/previews"));
 }
 
 TEST_F(ScanmonCli, MakeKeyWritesAPrivateKeyAndNeverOverwrites) {

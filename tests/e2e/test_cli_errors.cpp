@@ -77,6 +77,25 @@ TEST(CliErrors, CorruptPngNamesTheFileAndKeepsTheFramesBeforeAsPartialOutputs) {
   EXPECT_NE(r.out.find("partial mesh written to " + (dir / "m.partial.ply")), std::string::npos) << r.out;
 }
 
+TEST(CliErrors, SkipBadFramesDropsAndCountsACorruptPngAndTheScanCompletes) {
+  TempDir dir;
+  const fs::path seq = copy_clip(dir, 5);
+  const fs::path bad = nth_frame(seq, 2);
+  fs::resize_file(bad, fs::file_size(bad) / 2);  // truncated mid-scan, as a copy cut short
+  const auto r = run_scanforge("scan --skip-bad-frames --source tum:" + seq.string() + " --mesh " + (dir / "m.ply") +
+                                   " --trajectory " + (dir / "t.txt") + " --stats " + (dir / "s.json"),
+                               dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("corrupt frames skipped: 1 (--skip-bad-frames)"), std::string::npos) << r.out;
+  EXPECT_EQ(count_lines(read_text(dir / "t.txt")), 1 + 4) << "the bad frame has no pose";
+  const auto report = nlohmann::json::parse(read_text(dir / "s.json"));
+  EXPECT_EQ(report["frames"].get<int>(), 4);
+  EXPECT_EQ(report["sensor"]["corrupt_dropped"].get<int>(), 1);
+  EXPECT_FALSE(report.value("partial", false));
+  EXPECT_GT(fs::file_size(dir / "m.ply"), 1000u);
+  EXPECT_FALSE(fs::exists(dir / "m.partial.ply"));
+}
+
 TEST(CliErrors, MeshThatCannotBeWrittenMakesTheTrajectoryAndReportPartial) {
   TempDir dir;
   const fs::path seq = copy_clip(dir, 3);

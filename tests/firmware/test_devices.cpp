@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "firmware/backends.hpp"
 #include "firmware/devices.hpp"
 
 namespace sf::fw {
@@ -103,7 +104,7 @@ TEST(Devices, UsbCamerasAreListedByIdAndPort) {
 }
 
 TEST(Devices, GpioChipsAreListedOrTheirAbsenceSaid) {
-  const hal::gpiod::GpioChipInfo chips[] = {{"gpiochip0", "pinctrl-bcm2711", 58}};
+  const hal::GpioChipInfo chips[] = {{"gpiochip0", "pinctrl-bcm2711", 58}};
   std::ostringstream out;
   list_gpio_chips(chips, out);
   EXPECT_EQ(out.str(), "GPIO chips (buttons, LEDs):\n  gpiochip0  pinctrl-bcm2711, 58 lines\n");
@@ -113,8 +114,9 @@ TEST(Devices, GpioChipsAreListedOrTheirAbsenceSaid) {
 }
 
 TEST(Devices, RealBoardChipsMatchDevGpiochipNodes) {
-  std::vector<hal::gpiod::GpioChipInfo> chips;
-  const Status s = hal::gpiod::list_chips(chips);
+  std::vector<hal::GpioChipInfo> chips;
+  const Status s = backends::list_gpio_chips(chips);
+  if (s.code() == StatusCode::unsupported) GTEST_SKIP() << s.message();
   std::size_t nodes = 0;
   std::error_code ec;
   for (const auto& entry : std::filesystem::directory_iterator("/dev", ec))

@@ -7,6 +7,8 @@
 #include <functional>
 #include <string>
 
+#include "base/status.hpp"
+
 namespace sf {
 
 // The file that writing `path` replaces: path itself, or the end of the chain of symlinks it
@@ -21,5 +23,9 @@ std::string cannot_write_prefix(const char* what, const std::string& path, const
 // in messages ("mesh", "trajectory"). On failure, error is one line naming the path.
 bool write_file_atomic(const std::string& path, const char* what,
                        const std::function<bool(std::FILE*)>& writer, std::string& error);
+
+// Creates dir and its parents when missing, as an output directory must exist before a write.
+// what names it in the one-line error ("--mesh-dir").
+Status create_output_directory(const std::string& dir, const char* what);
 
 }  // namespace sf

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "base/allocation_counter.hpp"
+#include "base/env.hpp"
 #include "firmware/appliance/preview.hpp"
 #include "bus/lcm_bus.hpp"
 #include "base/quote.hpp"
@@ -18,19 +19,6 @@ namespace {
 
 // The loop's longest wait for a frame: how soon a button or a command is seen.
 constexpr int kLoopWaitMs = 10;
-
-bool env_flag(const char* name) {
-  const char* value = std::getenv(name);
-  return value != nullptr && *value != '\0' && std::string_view(value) != "0";
-}
-
-std::int64_t env_integer(const char* name, std::int64_t fallback) {
-  const char* value = std::getenv(name);
-  if (value == nullptr || *value == '\0') return fallback;
-  char* end = nullptr;
-  const long long parsed = std::strtoll(value, &end, 10);
-  return end != nullptr && *end == '\0' && parsed >= 0 ? parsed : fallback;
-}
 
 }  // namespace
 
@@ -191,6 +179,7 @@ void Appliance::check_sensor() {
   if (ring_.drained()) {
     const Status why = ring_.closing_status();
     set_error("the sensor delivers no more frames (" + why.message() + "); STOP finishes the scan");
+    error_holds_while_scanning_ = true;
     raise(Event::sensor_lost);
   } else if (capture_.sensor_away() && !ring_.has_frame()) {  // the frames read before go first
     set_error("the sensor is away (unplugged?); the scan resumes when it is back");
@@ -322,9 +311,12 @@ void Appliance::perform(Action action) {
       frame_times_count_ = 0;
       scan_started_ms_ = devices_.clock.now_ms();
       last_result_ = {};
-      if (action == Action::begin_scan) set_error("");
+      if (action == Action::begin_scan || (action == Action::discard_scan && error_holds_while_scanning_))
+        set_error("");
       break;
     case Action::finalize_scan:
+      // "STOP finishes the scan" held while the scan waited for STOP; the scan is finished now.
+      if (error_holds_while_scanning_) set_error("");
       say("scanforge: scan finished: %lld frames (%lld tracked, %lld lost); extracting the mesh",
               static_cast<long long>(scan_frames_), static_cast<long long>(scan_tracked_),
               static_cast<long long>(scan_lost_));

@@ -22,6 +22,7 @@ void Appliance::say(const char* format, ...) {
 }
 
 void Appliance::set_error(std::string_view text) {
+  error_holds_while_scanning_ = false;
   last_error_size_ = std::min(text.size(), last_error_.size());
   std::memcpy(last_error_.data(), text.data(), last_error_size_);
 }

@@ -10,6 +10,7 @@
 #include "firmware/appliance/open_later_sensor.hpp"
 #include "bus/command_auth.hpp"
 #include "firmware/backends.hpp"
+#include "firmware/fail.hpp"
 #include "firmware/sources.hpp"
 #include "base/quote.hpp"
 #include "hal/sim/buttons_sim.hpp"
@@ -26,11 +27,6 @@ static_assert(std::atomic<Appliance*>::is_always_lock_free);
 
 void on_signal(int) {
   if (Appliance* appliance = g_appliance.load()) appliance->request_terminate();
-}
-
-int fail(const std::string& message) {
-  std::fprintf(stderr, "scanforge: %s\n", message.c_str());
-  return 1;
 }
 
 Status open_buttons(const ButtonsSettings& b, std::unique_ptr<hal::Buttons>& out) {

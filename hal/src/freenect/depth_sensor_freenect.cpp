@@ -233,11 +233,11 @@ Status FreenectDepthSensor::enumerate(std::vector<SensorInfo>& out) {
   return Status::ok();
 }
 
-Status FreenectDepthSensor::open(std::string_view uri) {
-  close();
-  const std::string quoted = escape_text(uri);
+namespace {
+
+// freenect[:INDEX][?format=depth_mm|disparity11]
+Status parse_freenect_uri(std::string_view uri, const std::string& quoted, int& index, std::string_view& format) {
   std::string_view rest = uri;
-  std::string_view format;
   if (const std::size_t q = rest.find('?'); q != std::string_view::npos) {
     const std::string_view query = rest.substr(q + 1);
     rest = rest.substr(0, q);
@@ -247,7 +247,7 @@ Status FreenectDepthSensor::open(std::string_view uri) {
     if (format != "depth_mm" && format != "disparity11")
       return {StatusCode::invalid_argument, "source '" + quoted + "': format must be depth_mm or disparity11"};
   }
-  int index = 0;
+  index = 0;
   if (rest.substr(0, 8) != "freenect" || (rest.size() > 8 && rest[8] != ':'))
     return {StatusCode::invalid_argument, "source '" + quoted + "': not a freenect[:INDEX] URI"};
   if (rest.size() > 8) {
@@ -256,68 +256,101 @@ Status FreenectDepthSensor::open(std::string_view uri) {
     if (digits.empty() || ec != std::errc() || end != digits.data() + digits.size() || index < 0)
       return {StatusCode::invalid_argument, "source '" + quoted + "': INDEX must be a device number (0, 1, ...)"};
   }
+  return Status::ok();
+}
 
-  auto d = std::make_unique<Device>();
-  d->index = index;
-  d->fakenect = fakenect_loaded();
-  t_device = d.get();
-  struct ClearThreadDevice {
-    ~ClearThreadDevice() { t_device = nullptr; }
-  } clear_thread_device;
-  if (freenect_init(&d->ctx, nullptr) < 0 || !d->ctx) {
-    d->ctx = nullptr;
+// libfreenect's context, for the camera only; under fakenect, the dump's length.
+Status start_library(FreenectDepthSensor::Device& d, std::uint64_t& stream_length) {
+  if (freenect_init(&d.ctx, nullptr) < 0 || !d.ctx) {
+    d.ctx = nullptr;
     return {StatusCode::io_error, "freenect: libfreenect could not start (libusb failed to initialise)"};
   }
-  freenect_set_log_callback(d->ctx, on_log);
-  freenect_set_log_level(d->ctx, FREENECT_LOG_INFO);  // packet loss is logged at info
-  freenect_select_subdevices(d->ctx, FREENECT_DEVICE_CAMERA);
-  if (d->fakenect) {
+  freenect_set_log_callback(d.ctx, on_log);
+  freenect_set_log_level(d.ctx, FREENECT_LOG_INFO);  // packet loss is logged at info
+  freenect_select_subdevices(d.ctx, FREENECT_DEVICE_CAMERA);
+  if (d.fakenect) {
     // fakenect exits the process when its dump is missing: say so first, as one line.
     const char* path = std::getenv("FAKENECT_PATH");
     const std::string index_path = std::string(path ? path : "") + "/INDEX.txt";
     if (!path || !std::ifstream(index_path))
       return {StatusCode::not_found, "freenect: running under fakenect, but there is no dump at FAKENECT_PATH (" +
                                          escape_text(index_path) + " is missing)"};
-    stream_length_ = count_dump_frames(index_path);
+    stream_length = count_dump_frames(index_path);
   }
-  const int n = freenect_num_devices(d->ctx);
+  return Status::ok();
+}
+
+Status open_camera(FreenectDepthSensor::Device& d, const std::string& quoted) {
+  const int n = freenect_num_devices(d.ctx);
   if (n <= 0) {
     return {StatusCode::not_found, "freenect: no Kinect v1 found (libfreenect sees no camera on USB; check the "
                                    "cable, the power supply and the udev rules, or replay a dump with fakenect)"};
   }
-  if (index >= n) {
+  if (d.index >= n) {
     return {StatusCode::not_found, "source '" + quoted + "': no such Kinect (libfreenect sees " + std::to_string(n) +
                                        ", numbered from 0)"};
   }
-  if (freenect_open_device(d->ctx, &d->dev, index) < 0 || !d->dev) {
-    d->dev = nullptr;
-    return {StatusCode::io_error, "source '" + quoted + "': cannot open the Kinect" + library_said(*d) +
+  if (freenect_open_device(d.ctx, &d.dev, d.index) < 0 || !d.dev) {
+    d.dev = nullptr;
+    return {StatusCode::io_error, "source '" + quoted + "': cannot open the Kinect" + library_said(d) +
                                       "; is it in use, or are the udev rules (plugdev) missing?"};
   }
+  return Status::ok();
+}
+
+// The 640x480 depth modes the device offers, millimetres first.
+void find_depth_modes(FreenectDepthSensor::Device& d, std::vector<DepthMode>& modes) {
   // Under fakenect every mode query returns the 11-bit mode, and asking for another aborts.
   for (int i = 0, count = freenect_get_depth_mode_count(); i < count; ++i) {
     const freenect_frame_mode m = freenect_get_depth_mode(i);
     if (!m.is_valid || m.resolution != FREENECT_RESOLUTION_MEDIUM || m.width != kWidth || m.height != kHeight) continue;
-    if (m.depth_format == FREENECT_DEPTH_11BIT) d->bit11 = m, d->has_bit11 = true;
-    if (d->fakenect) continue;
-    if (m.depth_format == FREENECT_DEPTH_MM) d->mm = m, d->has_mm = true;
-    if (m.depth_format == FREENECT_DEPTH_REGISTERED) d->registered = m, d->has_registered = true;
+    if (m.depth_format == FREENECT_DEPTH_11BIT) d.bit11 = m, d.has_bit11 = true;
+    if (d.fakenect) continue;
+    if (m.depth_format == FREENECT_DEPTH_MM) d.mm = m, d.has_mm = true;
+    if (m.depth_format == FREENECT_DEPTH_REGISTERED) d.registered = m, d.has_registered = true;
   }
-  if (d->has_mm) modes_.push_back({kWidth, kHeight, kFps, PixelFormat::depth_mm});
-  if (d->has_bit11) modes_.push_back({kWidth, kHeight, kFps, PixelFormat::disparity11});
-  if (modes_.empty()) {
-    return {StatusCode::unsupported, "source '" + quoted + "': libfreenect offers no 640x480 depth mode"};
+  if (d.has_mm) modes.push_back({kWidth, kHeight, kFps, PixelFormat::depth_mm});
+  if (d.has_bit11) modes.push_back({kWidth, kHeight, kFps, PixelFormat::disparity11});
+}
+
+// The mode the URI's format= asks for, else the first offered.
+Status pick_mode(const std::vector<DepthMode>& modes, std::string_view format, bool fakenect, const std::string& quoted,
+                 DepthMode& out) {
+  if (modes.empty()) return {StatusCode::unsupported, "source '" + quoted + "': libfreenect offers no 640x480 depth mode"};
+  out = modes.front();
+  if (format.empty()) return Status::ok();
+  const PixelFormat wanted = format == "depth_mm" ? PixelFormat::depth_mm : PixelFormat::disparity11;
+  const auto it = std::find_if(modes.begin(), modes.end(), [&](const DepthMode& m) { return m.format == wanted; });
+  if (it == modes.end()) {
+    return {StatusCode::unsupported, "source '" + quoted + "': " + std::string(format) + " is not offered" +
+                                         (fakenect ? " under fakenect (it replays disparity11 only)" : "")};
   }
-  mode_ = modes_.front();
-  if (!format.empty()) {
-    const PixelFormat wanted = format == "depth_mm" ? PixelFormat::depth_mm : PixelFormat::disparity11;
-    const auto it = std::find_if(modes_.begin(), modes_.end(), [&](const DepthMode& m) { return m.format == wanted; });
-    if (it == modes_.end()) {
-      modes_.clear();
-      return {StatusCode::unsupported, "source '" + quoted + "': " + std::string(format) + " is not offered" +
-                                           (d->fakenect ? " under fakenect (it replays disparity11 only)" : "")};
-    }
-    mode_ = *it;
+  out = *it;
+  return Status::ok();
+}
+
+}  // namespace
+
+Status FreenectDepthSensor::open(std::string_view uri) {
+  close();
+  const std::string quoted = escape_text(uri);
+  int index = 0;
+  std::string_view format;
+  if (Status s = parse_freenect_uri(uri, quoted, index, format); !s) return s;
+
+  auto d = std::make_unique<Device>();
+  d->index = index;
+  d->fakenect = fakenect_loaded();
+  t_device = d.get();  // libfreenect's log callback reports to it
+  struct ClearThreadDevice {
+    ~ClearThreadDevice() { t_device = nullptr; }
+  } clear_thread_device;
+  if (Status s = start_library(*d, stream_length_); !s) return s;
+  if (Status s = open_camera(*d, quoted); !s) return s;
+  find_depth_modes(*d, modes_);
+  if (Status s = pick_mode(modes_, format, d->fakenect, quoted, mode_); !s) {
+    modes_.clear();
+    return s;
   }
   fakenect_ = d->fakenect;
   uri_ = std::string(uri);

@@ -29,9 +29,8 @@ int parse_options(int argc, char** argv, Options& out) {
   CLI::App app{"scanmon: the scanforge appliance's laptop monitor (status, previews, meshes over LCM)", "scanmon"};
   app.add_option("--lcm", out.lcm_url, "listen on this LCM URL, e.g. udpm://239.255.76.67:7667?ttl=0");
   app.add_option("--log", out.log_file, "read an lcm-logger file instead of the network")->check(CLI::ExistingFile);
-  app.add_option("--mesh-dir", out.mesh_dir, "reassemble meshes into this directory")->check(CLI::ExistingDirectory);
-  app.add_option("--save-previews", out.preview_dir, "write previews as DIR/preview-NNNNNN.png")
-      ->check(CLI::ExistingDirectory);
+  app.add_option("--mesh-dir", out.mesh_dir, "reassemble meshes into this directory (made if missing)");
+  app.add_option("--save-previews", out.preview_dir, "write previews as DIR/preview-NNNNNN.png (made if missing)");
   app.add_flag("--summary", out.summary, "at the end, one line per channel: CHANNEL MESSAGES RATE_HZ");
   app.add_option("--key", out.key_file, "command key file (64 hex digits): enables signed commands and resends");
   app.add_option("--sender", out.sender, "sender name in commands (default scanmon@HOSTNAME)");

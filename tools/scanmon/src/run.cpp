@@ -8,7 +8,9 @@
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <optional>
+#include <utility>
 
+#include "base/atomic_file.hpp"
 #include "bus/command_auth.hpp"
 #include "bus/lcm_bus.hpp"
 #include "scanmon/command_sender.hpp"
@@ -157,6 +159,14 @@ int run(const Options& options, std::ostream& out, std::ostream& err) {
   Console console(out, err, terminal && options.log_file.empty());
   if (!options.make_key.empty()) return make_key(options, console);
   if (!options.send.empty()) return send_one(options, console);
+  // As the appliance does with export.dir: the output directories are made when missing.
+  for (const auto& [dir, option] : {std::pair{options.mesh_dir, "--mesh-dir"}, {options.preview_dir, "--save-previews"}}) {
+    if (dir.empty()) continue;
+    if (Status made = create_output_directory(dir, option); !made) {
+      console.error("scanmon: " + made.message());
+      return 1;
+    }
+  }
   return options.log_file.empty() ? run_live(options, console, out) : run_log(options, console, out);
 }
 

@@ -160,6 +160,7 @@ class Appliance {
   bool export_in_flight_ = false;  // a finalize or write request not answered yet
   std::array<char, 200> last_error_{};
   std::size_t last_error_size_ = 0;
+  bool error_holds_while_scanning_ = false;  // last_error is true only until the scan finishes
   std::uint64_t frames_seen_ = 0;  // taken from the ring, any state (the stall hook counts these)
   std::uint64_t stall_at_frame_ = 0;
   int stall_ms_ = 0;
