@@ -8,7 +8,7 @@
   the table. A key written as a comment (`# key = ...`, an optional key shown but not set)
   counts as one of the file's keys. A cell may name several keys: `a.x`, `.y` is a.x and a.y.
 - A table after `<!-- check_docs: states FILE.hpp -->` lists, as `#` and state, the members of
-  that header's `enum class State` in order, numbered from 0 (they are status_t.state).
+  that header's `enum class ApplianceState` (or `State`) in order, numbered from 0 (they are status_t.state).
 
 Python 3.11+ standard library only (tomllib). Prints one line per problem and exits 1 if there
 is any.
@@ -157,7 +157,7 @@ def check_keys(doc, number, rows, toml_path, problems):
 
 def enum_states(header):
     text = header.read_text()
-    match = re.search(r"enum\s+class\s+State\b[^{;]*\{(.*?)\};", text, re.S)
+    match = re.search(r"enum\s+class\s+(?:Appliance)?State\b[^{;]*\{(.*?)\};", text, re.S)
     if not match:
         return None
     body = re.sub(r"//[^\n]*|/\*.*?\*/", "", match.group(1), flags=re.S)
@@ -177,7 +177,7 @@ def check_states(doc, number, rows, header, problems):
     where = f"{rel(doc)}:{number}"
     states = enum_states(header)
     if states is None:
-        problems.append(f"{where}: no plain `enum class State` (numbered from 0) in {rel(header)}")
+        problems.append(f"{where}: no plain `enum class ApplianceState` (numbered from 0) in {rel(header)}")
         return 0
     listed = []
     for line, cells in rows:

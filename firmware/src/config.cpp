@@ -32,7 +32,7 @@ struct RefusedByte {
 //   behaviour) on some non-ASCII code points wherever it classifies characters: bare keys,
 //   table headers, escapes, the first character after a line-ending backslash (upstream issues
 //   #190, #295; fuzz_config found the last two). Our string values are words, URIs and paths,
-//   which must be ASCII (README.md says so), so non-ASCII text is only legitimate in comments.
+//   which must be ASCII (docs/appliance.md says so), so non-ASCII text is only legitimate in comments.
 // Strings are tracked, so that a '#' inside one does not start a comment.
 RefusedByte first_refused_byte(std::string_view text) {
   enum class State { normal, comment, basic, literal, multi_basic, multi_literal } state = State::normal;

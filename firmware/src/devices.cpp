@@ -61,7 +61,7 @@ int list_devices(std::span<const SourceScheme> schemes, std::ostream& out, std::
 void list_usb_cameras(std::span<const hal::usb::UsbDeviceInfo> cameras, std::ostream& out) {
   if (cameras.empty()) return;
   // On the bus whatever the drivers say: a camera listed here but under no backend above is
-  // usually a permissions problem (README "Sensors": udev rules and groups).
+  // usually a permissions problem (docs/sensors.md, "Permissions": udev rules and groups).
   out << "depth cameras on the USB bus:\n";
   for (const auto& camera : cameras) out << "  " << escape_text(hal::usb::describe(camera)) << "\n";
 }

@@ -27,7 +27,7 @@ void check_report(const std::string& path, int frames) {
 }
 
 // The acceptance run, on the default (fixed) engine: every frame tracked, ATE within 5 cm and
-// within 10% of the float reference's on the same frames (README records both figures).
+// within 10% of the float reference's on the same frames (docs/performance.md records both figures).
 TEST(TumScan, Fr1RpyAll360FramesTrackedWithin5cmAte) {
   const fs::path seq = fs::path(SF_SHARED_DATA_DIR) / "tum_fr1_rpy";
   if (!fs::exists(seq / "depth.txt")) GTEST_SKIP() << "no shared TUM data at " << seq;
@@ -59,7 +59,7 @@ TEST(TumScan, Fr1RpyAll360FramesTrackedWithin5cmAte) {
   EXPECT_LE(ate, 1.10 * ate_ref) << "the fixed engine within 10% of the float reference";
 }
 
-// The clip is the sequence's hardest 2.8 s (a 95 degree turn and back); README has the figure.
+// The clip is the sequence's hardest 2.8 s (a 95 degree turn and back); docs/performance.md has the figure.
 TEST(TumScan, ShippedClipTracksEveryFrameWithin5cmAte) {
   const fs::path seq = fs::path(SF_SOURCE_DIR) / "data" / "tum_fr1_rpy_clip";
   TempDir dir;

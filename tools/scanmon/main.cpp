@@ -1,4 +1,4 @@
-// scanmon: the laptop-side monitor of the scanforge appliance (CONTRACTS.md, README.md).
+// scanmon: the laptop-side monitor of the scanforge appliance (CONTRACTS.md, docs/scanmon.md).
 #include <iostream>
 
 #include "scanmon/options.hpp"

@@ -24,7 +24,7 @@ constexpr int kLoopWaitMs = 10;
 
 Appliance::Appliance(const ApplianceConfig& config, const ApplianceDevices& devices, ApplianceRunOptions options)
     : config_(config), devices_(devices), options_(std::move(options)) {
-  // Test hook (README.md, "Test hooks"): the loop sleeps SCANFORGE_TEST_STALL_MS once, when it
+  // Test hook (docs/appliance.md, "systemd, watchdog and the test hook"): the loop sleeps SCANFORGE_TEST_STALL_MS once, when it
   // takes frame SCANFORGE_TEST_STALL_AT_FRAME (default 30) from the sensor, in any state.
   stall_ms_ = static_cast<int>(env_integer("SCANFORGE_TEST_STALL_MS", 0));
   stall_at_frame_ = static_cast<std::uint64_t>(env_integer("SCANFORGE_TEST_STALL_AT_FRAME", 30));

@@ -9,7 +9,7 @@ using S = State;
 using E = Event;
 using A = Action;
 
-// README.md ("The appliance's states") shows this table; test_state_machine.cpp checks it.
+// docs/appliance.md points here for the transitions; test_state_machine.cpp checks the table.
 constexpr Transition kTable[] = {
     {S::boot, E::booted, S::idle, A::none},
     {S::boot, E::boot_failed, S::error, A::report_error},

@@ -30,7 +30,7 @@ Status libusb_failure(const std::string& what, int error) {
           : error == LIBUSB_ERROR_NO_DEVICE || error == LIBUSB_ERROR_NOT_FOUND ? StatusCode::not_found
                                                                                 : StatusCode::io_error,
           what + ": " + libusb_strerror(static_cast<libusb_error>(error)) +
-              (error == LIBUSB_ERROR_ACCESS ? " (install the udev rules; see README 'Sensors')" : "")};
+              (error == LIBUSB_ERROR_ACCESS ? " (install the udev rules; see docs/sensors.md, 'Permissions')" : "")};
 }
 
 UsbDeviceInfo info_of(libusb_device* dev, const libusb_device_descriptor& desc) {

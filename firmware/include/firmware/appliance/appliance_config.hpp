@@ -1,6 +1,6 @@
 #pragma once
 // `scanforge run --config FILE`: the appliance's TOML (config/appliance.toml documents every key;
-// README.md "Appliance configuration" too). The pipeline's sections are those of `scan --config`.
+// docs/appliance.md, "Configuration", too). The pipeline's sections are those of `scan --config`.
 // Unknown sections or keys and bad values are one-line errors naming the file and the key.
 #include <array>
 #include <cstdint>

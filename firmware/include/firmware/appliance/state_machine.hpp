@@ -1,6 +1,6 @@
 #pragma once
-// The appliance's states and what moves it between them, as one plain table that tests (and
-// README.md) read. Actions are named, not run, here: the Appliance (appliance.hpp) performs
+// What moves the appliance between its states (bus/appliance_state.hpp), as one plain table
+// that tests read and docs/appliance.md points at. Actions are named, not run, here: the Appliance (appliance.hpp) performs
 // them. Allocation-free and clock-free.
 #include <cstdint>
 #include <span>
