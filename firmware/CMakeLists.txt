@@ -1,7 +1,7 @@
 # The board binary: CLI, config, the source schemes, capture, the appliance and export. The only
 # place backends are picked; it links them privately.
 scanforge_library(NAME sf_firmware DIR ${CMAKE_CURRENT_SOURCE_DIR} EXCLUDE "/main\\.cpp$" "/src/backends/"
-                  DEPS sf_pipeline sf_hal sf_bus PkgConfig::TOMLPP nlohmann_json::nlohmann_json CLI11::CLI11
+                  DEPS sf_pipeline sf_hal sf_bus sf_allocation_counter PkgConfig::TOMLPP nlohmann_json::nlohmann_json CLI11::CLI11
                        PkgConfig::SYSTEMD)
 
 # Each optional backend: its wiring (src/backends/NAME.cpp) and library when on, or the stubs

@@ -42,7 +42,7 @@ foreach(backend openni2 freenect v4l2 usb gpiod)
   endif()
 endforeach()
 scanforge_tests(hal "${hal_test_libs}" unit EXCLUDE ${backends_left_out})
-scanforge_tests(bus sf_bus unit)
+scanforge_tests(bus "sf_bus;sf_allocation_counter" unit)
 scanforge_tests(firmware sf_firmware unit)
 # The appliance run in-process with a full 256^3 pipeline on the real clip at the sensor's 30 Hz,
 # and `scanforge run` as a process: host Release only (under a sanitizer or qemu a frame takes

@@ -60,11 +60,11 @@ sf_fuzz_instrumented_copy(sf_hal sf_fuzz_hal)
 
 add_library(sf_fuzz_config STATIC ${PROJECT_SOURCE_DIR}/firmware/src/config.cpp)
 target_include_directories(sf_fuzz_config PUBLIC ${PROJECT_SOURCE_DIR}/firmware/include
-                           PRIVATE ${PROJECT_SOURCE_DIR}/hal/include  # hal/quote.hpp, header only
+                           PRIVATE ${PROJECT_SOURCE_DIR}/base/include  # base/quote.hpp, header only
                            PRIVATE $<TARGET_PROPERTY:PkgConfig::TOMLPP,INTERFACE_INCLUDE_DIRECTORIES>)
 target_compile_definitions(sf_fuzz_config PRIVATE TOML_HEADER_ONLY=1)
 target_compile_options(sf_fuzz_config PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/toml_asserts_off.hpp)
-target_link_libraries(sf_fuzz_config PUBLIC sf_pipeline)
+target_link_libraries(sf_fuzz_config PUBLIC sf_pipeline sf_base)
 target_compile_options(sf_fuzz_config PRIVATE ${sf_fuzz_compile})
 
 # The command-line value parsers: one file, no dependencies.
@@ -72,14 +72,13 @@ add_library(sf_fuzz_cli_args STATIC ${PROJECT_SOURCE_DIR}/firmware/src/cli_args.
 target_include_directories(sf_fuzz_cli_args PUBLIC ${PROJECT_SOURCE_DIR}/firmware/include)
 target_compile_options(sf_fuzz_cli_args PRIVATE ${sf_fuzz_compile})
 
-# The LCM bus's decoders, chunk reassembly and command checks (firmware/src/bus/), without the
-# LCM connection itself (lcm_bus.cpp) and without the rest of sf_firmware (its allocation counter, above).
-file(GLOB sf_fuzz_bus_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/firmware/src/bus/*.cpp)
+# The LCM bus's decoders, chunk reassembly and command checks (bus/src/), without the LCM
+# connection itself (lcm_bus.cpp).
+file(GLOB sf_fuzz_bus_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bus/src/*.cpp)
 list(FILTER sf_fuzz_bus_sources EXCLUDE REGEX "/lcm_bus\\.cpp$")
 add_library(sf_fuzz_bus STATIC ${sf_fuzz_bus_sources})
-target_include_directories(sf_fuzz_bus PUBLIC ${PROJECT_SOURCE_DIR}/firmware/include ${PROJECT_SOURCE_DIR}/hal/include
-                           PRIVATE ${PROJECT_SOURCE_DIR}/firmware/src)
-target_link_libraries(sf_fuzz_bus PUBLIC sf_messages PkgConfig::SODIUM PkgConfig::ZSTD ZLIB::ZLIB)
+target_include_directories(sf_fuzz_bus PUBLIC ${PROJECT_SOURCE_DIR}/bus/include PRIVATE ${PROJECT_SOURCE_DIR}/bus/src)
+target_link_libraries(sf_fuzz_bus PUBLIC sf_base sf_messages PkgConfig::SODIUM PkgConfig::ZSTD ZLIB::ZLIB)
 target_compile_options(sf_fuzz_bus PRIVATE ${sf_fuzz_compile})
 
 add_custom_target(sf_fuzz)

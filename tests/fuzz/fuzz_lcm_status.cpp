@@ -3,7 +3,7 @@
 // was; an accepted status has its values in range and encodes back to the same bytes.
 #include <cmath>
 
-#include "firmware/appliance/state_machine.hpp"
+#include "bus/appliance_state.hpp"
 #include "bus/messages.hpp"
 #include "fuzz_lcm.hpp"
 
@@ -11,7 +11,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   scanforge::status_t out{};
   out.seq = -12345;
   if (!sf::fuzz::decode_checked(sf::bus::decode_status, data, size, out, "SCANFORGE_STATUS")) return 0;
-  sf::fuzz::check(out.state >= 0 && out.state < sf::fw::app::kStateCount, "state out of range");
+  sf::fuzz::check(out.state >= 0 && out.state < sf::bus::kApplianceStateCount, "state out of range");
   sf::fuzz::check(out.tracking >= 0 && out.tracking <= 2, "tracking out of range");
   sf::fuzz::check(out.last_error_length >= 0 && out.last_error_length <= 200, "last_error_length out of range");
   sf::fuzz::check(std::isfinite(out.fps) && std::isfinite(out.frame_ms) && std::isfinite(out.volume_use),
