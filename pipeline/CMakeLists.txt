@@ -1,6 +1,24 @@
 # Reconstruction stages. Includes only fixedpoint/ (and its own plain types/).
 scanforge_library(NAME sf_pipeline DIR ${CMAKE_CURRENT_SOURCE_DIR} DEPS sf_fixedpoint Eigen3::Eigen)
-# raycast_q15 sets rays up one at a time (scalar path) or a vector of them at once (SIMD paths)
-# from one body, and must get the same bits: no fused multiply-adds in either. No LTO: its NEON
-# voxel loads are asm that the compiler is not told reads the volume (raycast_q15_lanes.hpp).
-set_source_files_properties(src/fixed/raycast_q15.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-lto")
+
+# The fixed engine's scalar and SIMD bodies must round alike, bit for bit: no a * b + c fused
+# into one multiply-add (GCC fuses wherever the target has FMA, as aarch64 always does; Clang
+# within an expression). Every file with such a body or its per-element functions is listed.
+set(sf_pipeline_no_fp_contraction
+    src/fixed/icp_fast.cpp
+    src/fixed/icp_fast_avx2.cpp
+    src/fixed/icp_fast_neon.cpp
+    src/fixed/icp_fast_downsample.cpp
+    src/fixed/icp_fast_downsample_neon.cpp
+    src/fixed/integrate_q15.cpp
+    src/fixed/integrate_q15_avx2.cpp
+    src/fixed/integrate_q15_neon.cpp
+    src/fixed/maps_fast.cpp
+    src/fixed/maps_fast_x86.cpp
+    src/fixed/maps_fast_neon.cpp
+    src/fixed/raycast_q15.cpp)
+set_property(SOURCE ${sf_pipeline_no_fp_contraction} APPEND PROPERTY COMPILE_OPTIONS -ffp-contract=off)
+# raycast_q15.cpp's NEON voxel loads are asm that the compiler is not told reads the volume
+# (raycast_q15_lanes.hpp): safe only without LTO, which could move another file's stores to the
+# volume past them.
+set_property(SOURCE src/fixed/raycast_q15.cpp APPEND PROPERTY COMPILE_OPTIONS -fno-lto)

@@ -1,12 +1,6 @@
 // The fast tracker's driver (levels, solve, verdicts: the reference's rules), the scalar body
 // and the path dispatch. No FMA contraction here: the float reference on x86 has none, and
 // the SIMD bodies round exactly as this file does (see icp_fast.hpp).
-#if defined(__clang__)
-#pragma clang fp contract(off)
-#elif defined(__GNUC__)
-#pragma GCC optimize("fp-contract=off")
-#endif
-
 #include "pipeline/fixed/icp_fast.hpp"
 
 #include <cmath>

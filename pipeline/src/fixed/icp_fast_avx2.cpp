@@ -4,12 +4,6 @@
 // so it accepts exactly the points the scalar body does; the reduction uses FMA (bounded).
 #if defined(__x86_64__) || defined(__i386__)
 
-#if defined(__clang__)
-#pragma clang fp contract(off)
-#elif defined(__GNUC__)
-#pragma GCC optimize("fp-contract=off")
-#endif
-
 #include <immintrin.h>
 
 #include "fixed/icp_fast_paths.hpp"

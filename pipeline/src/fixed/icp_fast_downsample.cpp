@@ -3,12 +3,6 @@
 // measured, against 3.8 M instructions a frame on aarch64, where it counts). Bit-exact with
 // downsample_maps() on x86 and across paths everywhere: the same float operations in Eigen's
 // x86 order, no FMA contraction.
-#if defined(__clang__)
-#pragma clang fp contract(off)
-#elif defined(__GNUC__)
-#pragma GCC optimize("fp-contract=off")
-#endif
-
 #include <cmath>
 
 #include "fixed/icp_fast_paths.hpp"

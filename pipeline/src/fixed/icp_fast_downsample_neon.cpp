@@ -4,12 +4,6 @@
 // right), skipped ones add +0, which leaves every sum exactly as the scalar body forms it.
 #if defined(__aarch64__)
 
-#if defined(__clang__)
-#pragma clang fp contract(off)
-#elif defined(__GNUC__)
-#pragma GCC optimize("fp-contract=off")
-#endif
-
 #include <arm_neon.h>
 
 #include <limits>

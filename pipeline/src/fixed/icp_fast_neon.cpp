@@ -13,12 +13,6 @@
 // Atb.
 #if defined(__aarch64__)
 
-#if defined(__clang__)
-#pragma clang fp contract(off)
-#elif defined(__GNUC__)
-#pragma GCC optimize("fp-contract=off")
-#endif
-
 #include <arm_neon.h>
 
 #include <algorithm>

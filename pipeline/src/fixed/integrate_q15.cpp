@@ -1,10 +1,5 @@
-// Scalar paths round like the SIMD ones only without contraction of a * b + c into one FMA.
-#if defined(__clang__)
-#pragma clang fp contract(off)
-#elif defined(__GNUC__)
-#pragma GCC optimize("fp-contract=off")
-#endif
-
+// tsdf_integrate_q15's driver: brick culling, the row set-up and the path dispatch. Built without
+// FP contraction (pipeline/CMakeLists.txt), as its SIMD bodies are, so that every path rounds alike.
 #include "pipeline/fixed/integrate_q15.hpp"
 
 #include <algorithm>

@@ -3,12 +3,6 @@
 // runs on a CPU without AVX2 (the dispatcher only calls it where simd_path_available says so).
 #if defined(__x86_64__) || defined(__i386__)
 
-#if defined(__clang__)
-#pragma clang fp contract(off)
-#elif defined(__GNUC__)
-#pragma GCC optimize("fp-contract=off")
-#endif
-
 #include <immintrin.h>
 
 #include "integrate_q15_row.hpp"

@@ -2,12 +2,6 @@
 // halves, fused as 8 int16 lanes. Compiled only for aarch64, where NEON is always present.
 #if defined(__aarch64__)
 
-#if defined(__clang__)
-#pragma clang fp contract(off)
-#elif defined(__GNUC__)
-#pragma GCC optimize("fp-contract=off")
-#endif
-
 #include <arm_neon.h>
 
 #include "integrate_q15_row.hpp"

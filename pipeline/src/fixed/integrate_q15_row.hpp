@@ -1,7 +1,7 @@
 #pragma once
 // Internal to tsdf_integrate_q15: the per-voxel function that every row body (scalar, AVX2,
-// NEON) uses for its tail, and the row bodies' signature. Every file that includes this turns
-// floating-point contraction off first, so a * b + c rounds twice on every path.
+// NEON) uses for its tail, and the row bodies' signature. Every file that includes this is built
+// without FP contraction (pipeline/CMakeLists.txt), so a * b + c rounds twice on every path.
 #include <algorithm>
 #include <cmath>
 #include <cstddef>

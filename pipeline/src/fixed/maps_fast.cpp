@@ -2,8 +2,6 @@
 
 #include "pipeline/fixed/maps_fast_shared.hpp"
 
-#pragma GCC optimize("fp-contract=off")  // the same float operations as the SIMD bodies
-
 namespace sf::pipe {
 
 namespace {

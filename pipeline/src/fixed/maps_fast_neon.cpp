@@ -1,7 +1,7 @@
 // NEON bodies of compute_vertex_map_u16 and compute_normal_map_fast, 4 pixels a step: vld3/vst3
-// move the 12-byte points in and out of x, y, z vectors. Compiled with fp-contract=off, as the
-// scalar per-element functions are, so no multiply and add fuse and every lane rounds as the
-// scalar path does.
+// move the 12-byte points in and out of x, y, z vectors. Built without FP contraction
+// (pipeline/CMakeLists.txt), as the scalar per-element functions are, so every lane rounds as
+// the scalar path does.
 #if defined(__aarch64__)
 #include <arm_neon.h>
 
@@ -10,8 +10,6 @@
 
 #include "pipeline/fixed/maps_fast.hpp"
 #include "pipeline/fixed/maps_fast_shared.hpp"
-
-#pragma GCC optimize("fp-contract=off")
 
 namespace sf::pipe::detail {
 

@@ -1,10 +1,8 @@
 #pragma once
 // Per-element kernels of the fixed engine's vertex and normal maps (maps_fast.hpp); the SIMD
 // bodies do the same float operations in the same order, lane by lane, and call these for tails.
-// Bit-equality needs every multiply and add rounded on its own: no fused multiply-add. x86
-// bodies are compiled without FMA; for aarch64, where GCC fuses by default, these functions and
-// the loops that use them are compiled with fp-contract=off (the pragma below, repeated in each
-// maps_fast source).
+// Bit-equality needs every multiply and add rounded on its own: no fused multiply-add, so every
+// file that includes this is built without FP contraction (pipeline/CMakeLists.txt).
 #include <cmath>
 #include <cstdint>
 
@@ -12,9 +10,6 @@
 
 #include "pipeline/kernels/maps_shared.hpp"
 #include "pipeline/types/image.hpp"
-
-#pragma GCC push_options
-#pragma GCC optimize("fp-contract=off")
 
 namespace sf::pipe {
 
@@ -50,5 +45,3 @@ inline Eigen::Vector3f normal_fast_at(ImageView<const Eigen::Vector3f> v, int x,
 }
 
 }  // namespace sf::pipe
-
-#pragma GCC pop_options
