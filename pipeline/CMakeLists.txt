@@ -22,3 +22,7 @@ set_property(SOURCE ${sf_pipeline_no_fp_contraction} APPEND PROPERTY COMPILE_OPT
 # (raycast_q15_lanes.hpp): safe only without LTO, which could move another file's stores to the
 # volume past them.
 set_property(SOURCE src/fixed/raycast_q15.cpp APPEND PROPERTY COMPILE_OPTIONS -fno-lto)
+# GCC's scheduling before register allocation starts every tap's loads of the NEON bilateral
+# filter at once and then spills; the taps are independent, and the core overlaps them anyway.
+set_property(SOURCE src/fixed/bilateral_u16_neon.cpp APPEND PROPERTY COMPILE_OPTIONS
+             $<$<CXX_COMPILER_ID:GNU>:-fno-schedule-insns>)

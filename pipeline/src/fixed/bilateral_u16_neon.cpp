@@ -14,12 +14,8 @@
 // without overflow, then saturated to a byte: past the table either way), and the test for
 // invalid samples is left out of a step whose valid centres are all so deep that a zero sample
 // is past the table anyway (kept for nearer ones, and for every sample when a centre is near).
+// Built without GCC's scheduling before register allocation (pipeline/CMakeLists.txt).
 #if defined(__aarch64__)
-// Scheduling before register allocation starts every tap's loads at once and then spills
-// (GCC 12): the taps are independent, the out-of-order core overlaps them anyway.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC optimize("no-schedule-insns")
-#endif
 #include <arm_neon.h>
 
 #include <algorithm>
