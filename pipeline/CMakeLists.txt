@@ -16,12 +16,13 @@ set(sf_pipeline_no_fp_contraction
     src/fixed/maps_fast.cpp
     src/fixed/maps_fast_x86.cpp
     src/fixed/maps_fast_neon.cpp
-    src/fixed/raycast_q15.cpp)
+    src/fixed/raycast_q15.cpp
+    src/fixed/raycast_q15_neon.cpp)
 set_property(SOURCE ${sf_pipeline_no_fp_contraction} APPEND PROPERTY COMPILE_OPTIONS -ffp-contract=off)
-# raycast_q15.cpp's NEON voxel loads are asm that the compiler is not told reads the volume
+# raycast_q15_neon.cpp's voxel loads are asm that the compiler is not told reads the volume
 # (raycast_q15_lanes.hpp): safe only without LTO, which could move another file's stores to the
 # volume past them.
-set_property(SOURCE src/fixed/raycast_q15.cpp APPEND PROPERTY COMPILE_OPTIONS -fno-lto)
+set_property(SOURCE src/fixed/raycast_q15_neon.cpp APPEND PROPERTY COMPILE_OPTIONS -fno-lto)
 # GCC's scheduling before register allocation starts every tap's loads of the NEON bilateral
 # filter at once and then spills; the taps are independent, and the core overlaps them anyway.
 set_property(SOURCE src/fixed/bilateral_u16_neon.cpp APPEND PROPERTY COMPILE_OPTIONS

@@ -4,23 +4,48 @@
 // same order, so that every ray takes the scalar path's samples and hits, bit for bit. A lane
 // whose ray ends takes the next pixel at once (rays do not wait for the slowest of a group), so
 // the lanes stay busy. The rays are set up by Rays (raycast_q15_rays.hpp); march_lanes
-// (raycast_q15.cpp) hands them to lanes and writes the hits' vertices.
-// Private to the kernel. Written with GCC/Clang vector extensions (a gather is one load
-// per lane), so it also compiles for x86, where it was measured and not taken: with SSE4.1 or
-// AVX2 it ran 19% fewer instructions but took 15-35% longer than the scalar interleaved march
-// (BM_RaycastQ15Simd 15.3-18.6 ms against 13.4 ms; 16 vector registers spill the lane state).
+// (raycast_q15_neon.cpp) hands them to lanes and writes the hits' vertices.
+// Private to the kernel, and to little-endian aarch64 (the lane loads are asm, lanes numbered as
+// loaded): raycast_q15_neon.cpp is its only includer. x86 keeps the interleaved march: with 16
+// vector registers the lane state spills, and the same lanes there ran slower.
 //
 // Overflow behaviour: as raycast_q15.hpp's; voxel indices are int32 lanes, so the volume must
 // hold fewer than 2^31 voxels (fits_lanes()), and lanes that do not sample index voxel 0.
+#include <arm_neon.h>
+
 #include <cstddef>
 #include <cstdint>
-#include <cstring>
+#include <type_traits>
+#include <utility>
 
 #include "pipeline/fixed/brick_grid.hpp"
 #include "pipeline/volume.hpp"
 #include "raycast_q15_volume.hpp"
 
 namespace sf::pipe::raycast_q15_detail {
+
+// Calls f(std::integral_constant<int, i>) for i < kLanes: lane indices as constants.
+template <class F, int... kI>
+inline __attribute__((always_inline)) void for_each_lane(F&& f, std::integer_sequence<int, kI...>) {
+  (f(std::integral_constant<int, kI>{}), ...);
+}
+template <class F>
+inline __attribute__((always_inline)) void for_each_lane(F&& f) {
+  for_each_lane(f, std::make_integer_sequence<int, kLanes>{});
+}
+
+inline __attribute__((always_inline)) bool any(LaneI mask) {
+  return vmaxvq_u32(vreinterpretq_u32_s32(mask)) != 0;  // one reduction, one move
+}
+// lerp_q12 per lane. SRSRA adds 2^11, shifts and accumulates in one instruction: the same bits,
+// as (b - a) * f stays below 2^28 in magnitude.
+inline __attribute__((always_inline)) LaneI lerp_lanes(LaneI a, LaneI b, LaneI f) {
+  return vrsraq_n_s32(a, vmulq_s32(vsubq_s32(b, a), f), kFracBits);
+}
+// Words that each hold two voxels (x, x + 1) of a row, voxel x in the low half: voxel x's
+// lane and voxel x + 1's, sign-extended.
+inline __attribute__((always_inline)) LaneI voxel_x(LaneI pairs) { return (pairs << 16) >> 16; }
+inline __attribute__((always_inline)) LaneI voxel_x1(LaneI pairs) { return pairs >> 16; }
 
 // The volume as raw arrays for lanes of voxel indices.
 struct LaneVolume {
@@ -57,13 +82,12 @@ struct LaneVolume {
     for (int i = 0; i < kLanes; ++i) out[i] = flags[index[i]];
     return out;
   }
-#if defined(__aarch64__) && defined(__AARCH64EL__)
   // Lane kLane of r0..r3: the four rows' words at p, p + down, then back, then down again
   // (bytes), each loaded straight into its lane, the pointer stepping to the next row as it
   // loads: four instructions a lane. No operand tells the compiler that the asm reads the volume
-  // (an "m" operand for it, tried, cost 0.5 M instructions a frame). Safe because nothing in
-  // raycast_q15.cpp writes the volume and it is built without LTO (pipeline/CMakeLists.txt), so
-  // no store to the volume can be moved past these loads; load_weights relies on the same.
+  // (an "m" operand for it costs instructions). Safe because nothing in raycast_q15_neon.cpp
+  // writes the volume and it is built without LTO (pipeline/CMakeLists.txt), so no store to
+  // the volume can be moved past these loads; load_weights relies on the same.
   // (Functions of their own, not asm in the lanes' lambdas: Clang 14 rejects asm operands that a
   // lambda captures.)
   template <int kLane>
@@ -89,11 +113,9 @@ struct LaneVolume {
         : [h0] "i"(kFirst), [h1] "i"(kFirst + 1), [h2] "i"(kFirst + 2), [h3] "i"(kFirst + 3), [down] "r"(down),
           [back] "r"(back));
   }
-#endif
   // The four rows of each lane's cell (y, z), (y + 1, z), (y, z + 1), (y + 1, z + 1), each as
   // its two voxels (x, x + 1) in one int32 word, voxel x in the low half.
   inline __attribute__((always_inline)) void gather_rows(LaneI base, LaneI rows[4]) const {
-#if defined(__aarch64__) && defined(__AARCH64EL__)  // lane numbering as loaded
     // Every lane of the four rows is loaded below: the empty asm gives them their registers
     // without an instruction to clear them first.
     int32x4_t r0, r1, r2, r3;
@@ -109,25 +131,9 @@ struct LaneVolume {
     rows[1] = (LaneI)r1;
     rows[2] = (LaneI)r2;
     rows[3] = (LaneI)r3;
-#else
-    const std::ptrdiff_t offsets[4] = {0, 2 * static_cast<std::ptrdiff_t>(nx), 2 * static_cast<std::ptrdiff_t>(sz),
-                                       2 * (static_cast<std::ptrdiff_t>(sz) + nx)};  // bytes
-    for (int i = 0; i < kLanes; ++i) {
-      const char* p = reinterpret_cast<const char*>(sdf + base[i]);
-#if defined(__GNUC__)
-      asm("" : "+r"(p));  // one address per lane, the rows as register offsets from it
-#endif
-      for (int r = 0; r < 4; ++r) {
-        std::int32_t pair;
-        std::memcpy(&pair, p + offsets[r], 4);
-        rows[r][i] = pair;
-      }
-    }
-#endif
   }
   // Volume::observed_at for each lane's cell base: all eight corner weights non-zero.
   inline __attribute__((always_inline)) LaneI observed(LaneI base) const {
-#if defined(__aarch64__) && defined(__AARCH64EL__)  // lane numbering as loaded
     // Lane i's four rows of two weights go to halfwords 4 (i % 2) + r of half i / 2, as gather_rows
     // loads them; lane i is then observed when its 8 bytes, one 64-bit element, hold no zero.
     uint16x8_t half[2];  // every halfword loaded below (as gather_rows' rows)
@@ -142,20 +148,6 @@ struct LaneVolume {
     const uint64x2_t unseen_lo = vtstq_u64(vreinterpretq_u64_u8(zero_lo), vreinterpretq_u64_u8(zero_lo));
     const uint64x2_t unseen_hi = vtstq_u64(vreinterpretq_u64_u8(zero_hi), vreinterpretq_u64_u8(zero_hi));
     return (LaneI)vmvnq_u32(vuzp1q_u32(vreinterpretq_u32_u64(unseen_lo), vreinterpretq_u32_u64(unseen_hi)));
-#else
-    LaneI all = broadcast(-1);
-    const std::int32_t rows[4] = {0, nx, sz, sz + nx};
-    for (int r = 0; r < 4; ++r) {
-      LaneI pair;  // the row's two weights as the low 16 bits
-      for (int i = 0; i < kLanes; ++i) {
-        std::uint16_t w;
-        std::memcpy(&w, weight + base[i] + rows[r], 2);
-        pair[i] = w;
-      }
-      all &= ((pair & 0xff) != 0) & ((pair & 0xff00) != 0);
-    }
-    return all;
-#endif
   }
 };
 

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 
+#include "pipeline/config.hpp"
 #include "pipeline/fixed/brick_grid.hpp"
 #include "pipeline/volume.hpp"
 #include "raycast_q15_volume.hpp"
@@ -36,6 +37,13 @@ inline float block_exit(const Ray& ray, const Cell& c, float nudge) {
 struct MarchParams {
   float far_step, near_step, nudge;
 };
+
+// The steps of raycast()'s march: the far step a fraction of the truncation, the near step half
+// a voxel, and the nudge past a block's exit a thousandth of a voxel.
+inline MarchParams march_params(const TsdfVolume& volume, const RaycastConfig& config) {
+  const float voxel = volume.voxel_size().minCoeff();
+  return {volume.truncation() * config.step_fraction_of_truncation, 0.5f * voxel, 1e-3f * voxel};
+}
 
 // One ray's march, resumable: raycast()'s loop with brick skips and lazy weight checks, one
 // iteration per advance(), so that several rays can be interleaved (each step waits on its own

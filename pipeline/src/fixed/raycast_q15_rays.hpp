@@ -21,8 +21,9 @@
 namespace sf::pipe::raycast_q15_detail {
 
 // The scalar and the vector forms of the few operations the ray set-up needs, so that one body
-// (Rays::set_up) serves a ray and a vector of rays with the same arithmetic. This file is
-// compiled without FP contraction (pipeline/CMakeLists.txt), so a lane rounds as a scalar does.
+// (Rays::set_up) serves a ray and a vector of rays with the same arithmetic. The files that
+// include this are built without FP contraction (pipeline/CMakeLists.txt), so a lane rounds as a
+// scalar does.
 struct ScalarMath {
   using F = float;
   using M = bool;
@@ -37,17 +38,7 @@ struct LaneMath {
   using M = LaneI;
   static LaneF select(LaneI m, LaneF a, LaneF b) { return pick(m, a, b); }
   static LaneF abs(LaneF x) { return __builtin_bit_cast(LaneF, __builtin_bit_cast(LaneI, x) & 0x7fffffff); }
-  static LaneF sqrt(LaneF x) {
-#if defined(__ARM_NEON)
-    return (LaneF)vsqrtq_f32((float32x4_t)x);
-#elif defined(__SSE2__)
-    return (LaneF)_mm_sqrt_ps((__m128)x);
-#else
-    LaneF out;
-    for (int i = 0; i < kLanes; ++i) out[i] = std::sqrt(x[i]);
-    return out;
-#endif
-  }
+  static LaneF sqrt(LaneF x) { return lane_sqrt(x); }
   static LaneI all() { return broadcast(-1); }
   static LaneI and_not(LaneI a, LaneI b) { return a & ~b; }
 };

@@ -1,11 +1,11 @@
 #pragma once
 // raycast_q15's view of the volume: cells, integer trilinear samples, weight checks and brick
-// skip flags (see raycast_q15.hpp for the numeric contract). Private to the kernel.
+// skip flags, and the vector lane types that the ray set-up shares with the NEON march (see
+// raycast_q15.hpp for the numeric contract). Private to the kernel.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
-#include <type_traits>
-#include <utility>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -31,18 +31,7 @@ inline int lerp_q12(int a, int b, int f) { return a + (((b - a) * f + (1 << (kFr
 constexpr int kLanes = 4;
 typedef float LaneF __attribute__((vector_size(4 * kLanes)));
 typedef std::int32_t LaneI __attribute__((vector_size(4 * kLanes)));
-typedef std::uint64_t LaneBits __attribute__((vector_size(4 * kLanes)));
 typedef std::uint16_t LaneU16 __attribute__((vector_size(2 * kLanes)));
-
-// Calls f(std::integral_constant<int, i>) for i < kLanes: lane indices as constants.
-template <class F, int... kI>
-inline __attribute__((always_inline)) void for_each_lane(F&& f, std::integer_sequence<int, kI...>) {
-  (f(std::integral_constant<int, kI>{}), ...);
-}
-template <class F>
-inline __attribute__((always_inline)) void for_each_lane(F&& f) {
-  for_each_lane(f, std::make_integer_sequence<int, kLanes>{});
-}
 
 // m ? a : b for masks of 0 or -1 lanes: one BSL on NEON, where GCC would otherwise spell the
 // select as AND, BIC and ORR.
@@ -59,30 +48,19 @@ inline V pick(LaneI m, V a, V b) {
   return m ? a : b;
 }
 #endif
-
-inline __attribute__((always_inline)) bool any(LaneI mask) {
-#if defined(__ARM_NEON)
-  return vmaxvq_u32(vreinterpretq_u32_s32(mask)) != 0;  // one reduction, one move
-#else
-  const LaneBits bits = __builtin_bit_cast(LaneBits, mask);
-  return (bits[0] | bits[1]) != 0;
-#endif
-}
 inline __attribute__((always_inline)) LaneI broadcast(std::int32_t x) { return LaneI{} + x; }
-// lerp_q12 per lane.
-inline __attribute__((always_inline)) LaneI lerp_lanes(LaneI a, LaneI b, LaneI f) {
+// std::sqrt per lane.
 #if defined(__ARM_NEON)
-  // SRSRA adds 2^11, shifts and accumulates in one instruction: the same bits, as (b - a) * f
-  // stays below 2^28 in magnitude.
-  return vrsraq_n_s32(a, vmulq_s32(vsubq_s32(b, a), f), kFracBits);
+inline LaneF lane_sqrt(LaneF x) { return (LaneF)vsqrtq_f32((float32x4_t)x); }
+#elif defined(__SSE2__)
+inline LaneF lane_sqrt(LaneF x) { return (LaneF)_mm_sqrt_ps((__m128)x); }
 #else
-  return a + (((b - a) * f + (1 << (kFracBits - 1))) >> kFracBits);
-#endif
+inline LaneF lane_sqrt(LaneF x) {
+  LaneF out;
+  for (int i = 0; i < kLanes; ++i) out[i] = std::sqrt(x[i]);
+  return out;
 }
-// Words that each hold two voxels (x, x + 1) of a row, voxel x in the low half: voxel x's
-// lane and voxel x + 1's, sign-extended.
-inline __attribute__((always_inline)) LaneI voxel_x(LaneI pairs) { return (pairs << 16) >> 16; }
-inline __attribute__((always_inline)) LaneI voxel_x1(LaneI pairs) { return pairs >> 16; }
+#endif
 
 // A sample point in grid units (voxel centres at integers): its cell and the Q12 fractions.
 struct Cell {
@@ -154,22 +132,13 @@ class Volume {
   // sample(c) with the baseline vector unit (SSE2 on x86-64, NEON on aarch64): the four x-lerps
   // of the cell's rows in one step, then the two y-lerps, then the z-lerp; the same bits as
   // sample(), since a + ((b - a) * f + 2^11) >> 12 = (a * (2^12 - f) + b * f + 2^11) >> 12 (the
-  // a * 2^12 term shifts out exactly). False from has_vector_sample where there is no such unit.
-  static constexpr bool has_vector_sample() {
-#if defined(__SSE2__) || defined(__ARM_NEON)
-    return true;
-#else
-    return false;
-#endif
-  }
-  int sample_vector(const Cell& c) const {
-    const std::int16_t* s = sdf_ + c.base;
-    std::int32_t pairs[4];  // each row's two voxels (x, x + 1), as one 32-bit word
-    std::memcpy(&pairs[0], s, 4);
-    std::memcpy(&pairs[1], s + sy_, 4);
-    std::memcpy(&pairs[2], s + sz_, 4);
-    std::memcpy(&pairs[3], s + sz_ + sy_, 4);
+  // a * 2^12 term shifts out exactly). Where there is no such unit, has_vector_sample() is
+  // false and sample_vector() is sample().
 #if defined(__SSE2__)
+  static constexpr bool has_vector_sample() { return true; }
+  int sample_vector(const Cell& c) const {
+    std::int32_t pairs[4];
+    row_pairs(c, pairs);
     // pmaddwd of (x0, x1) pairs with (2^12 - f, f): Overflow behaviour: |x| <= 32767 times
     // weights summing to 2^12 stays below 2^28; lerps stay between their ends, so packing the
     // x-lerps back to int16 does not saturate.
@@ -183,7 +152,12 @@ class Volume {
     const __m128i y = _mm_srai_epi32(_mm_add_epi32(_mm_madd_epi16(_mm_packs_epi32(x, x), wy), round), kFracBits);
     const int y0 = _mm_cvtsi128_si32(y), y1 = _mm_cvtsi128_si32(_mm_shuffle_epi32(y, 0x55));
     return lerp_q12(y0, y1, c.fz);
+  }
 #elif defined(__ARM_NEON)
+  static constexpr bool has_vector_sample() { return true; }
+  int sample_vector(const Cell& c) const {
+    std::int32_t pairs[4];
+    row_pairs(c, pairs);
     // Overflow behaviour: differences of int16 are formed in int32 (|b - a| <= 65534, times
     // f < 2^12), and vrshrq adds 2^11 before the arithmetic shift, as lerp_q12 does.
     int32x4_t words = vdupq_n_s32(pairs[0]);  // lane by lane from registers (not via memory)
@@ -196,10 +170,11 @@ class Volume {
     const int32x4_t lo = vuzp1q_s32(x, x), hi = vuzp2q_s32(x, x);  // c00 c10 | c01 c11
     const int32x4_t y = vaddq_s32(vrshrq_n_s32(vmulq_n_s32(vsubq_s32(hi, lo), c.fy), kFracBits), lo);
     return lerp_q12(vgetq_lane_s32(y, 0), vgetq_lane_s32(y, 1), c.fz);
-#else
-    return sample(c);
-#endif
   }
+#else
+  static constexpr bool has_vector_sample() { return false; }
+  int sample_vector(const Cell& c) const { return sample(c); }
+#endif
 
   bool observed(const Cell& c) const { return observed_at(c.base); }
   // observed() of the cell whose lowest corner is voxel `base`.
@@ -210,6 +185,15 @@ class Volume {
   }
 
  private:
+  // Each of the cell's four rows' two voxels (x, x + 1) as one 32-bit word.
+  void row_pairs(const Cell& c, std::int32_t pairs[4]) const {
+    const std::int16_t* s = sdf_ + c.base;
+    std::memcpy(&pairs[0], s, 4);
+    std::memcpy(&pairs[1], s + sy_, 4);
+    std::memcpy(&pairs[2], s + sz_, 4);
+    std::memcpy(&pairs[3], s + sz_ + sy_, 4);
+  }
+
   const std::int16_t* sdf_;
   const std::uint8_t* weight_;
   const std::uint8_t* skip_;
