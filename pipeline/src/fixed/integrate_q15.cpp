@@ -3,15 +3,18 @@
 #include "pipeline/fixed/integrate_q15.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
+#include <cstddef>
+#include <cstdint>
 
+#include "integrate_q15_depth_tiles.hpp"
 #include "integrate_q15_row.hpp"
 
 namespace sf::pipe {
 namespace {
 
 using fixed_detail::BrickRows;
+using fixed_detail::DepthTiles;
 using fixed_detail::IntegrateBrickFn;
 using fixed_detail::IntegrateRowParams;
 
@@ -55,70 +58,6 @@ struct Frustum {
   }
 };
 
-// The farthest and the nearest valid depth (depth units) of each tile of pixels: a brick whose
-// nearest corner is beyond the farthest depth under it plus the truncation, or that covers only
-// tiles without depth, cannot change; nor can a saturated free brick whose farthest corner is a
-// truncation in front of the nearest depth under it. Fixed capacity (no allocation): tiles grow
-// (16, 32, ... px) until the image fits.
-class DepthTiles {
- public:
-  static constexpr int kMaxTiles = 4096;
-  static constexpr std::uint16_t kNone = 0xFFFF;  // near_ of a tile without valid depth
-  void build(ImageView<const std::uint16_t> depth_mm, int min_unit, int max_unit) {
-    shift_ = 4;
-    while (tiles_for(depth_mm.width, shift_) * tiles_for(depth_mm.height, shift_) > kMaxTiles) ++shift_;
-    tw_ = tiles_for(depth_mm.width, shift_);
-    th_ = tiles_for(depth_mm.height, shift_);
-    std::fill(far_.begin(), far_.begin() + tw_ * th_, std::uint16_t{0});
-    std::fill(near_.begin(), near_.begin() + tw_ * th_, kNone);
-    if (max_unit < min_unit) return;  // no depth is valid
-    // d - min_unit wraps past the span for d < min_unit, so one unsigned compare tests both
-    // bounds (and min_unit >= 1 keeps out d = 0, no depth); the tile's loop is branch-free and the
-    // compiler vectorises it.
-    const auto low = static_cast<std::uint16_t>(min_unit);
-    const auto span = static_cast<std::uint16_t>(max_unit - min_unit);
-    const int tile = 1 << shift_;
-    for (int v = 0; v < depth_mm.height; ++v) {
-      const std::uint16_t* row = depth_mm.row(v);
-      std::uint16_t* far = far_.data() + (v >> shift_) * tw_;
-      std::uint16_t* near = near_.data() + (v >> shift_) * tw_;
-      for (int t = 0; t < tw_; ++t) {
-        const int u0 = t << shift_, count = std::min(tile, depth_mm.width - u0);
-        std::uint16_t f = far[t], n = near[t];
-        for (int k = 0; k < count; ++k) {
-          const std::uint16_t d = row[u0 + k];
-          const bool valid = static_cast<std::uint16_t>(d - low) <= span;
-          f = std::max(f, valid ? d : std::uint16_t{0});
-          n = std::min(n, valid ? d : kNone);
-        }
-        far[t] = f;
-        near[t] = n;
-      }
-    }
-  }
-  // Farthest valid depth of the whole frame (0: none).
-  int farthest() const { return *std::max_element(far_.begin(), far_.begin() + tw_ * th_); }
-  // Farthest (0 if none) and nearest (kNone if none) depth over the tiles that pixels
-  // [u0, u1] x [v0, v1] touch (clamped).
-  void range(int u0, int v0, int u1, int v1, int& farthest, int& nearest) const {
-    const int tu0 = std::max(0, u0) >> shift_, tu1 = std::min((tw_ << shift_) - 1, u1) >> shift_;
-    const int tv0 = std::max(0, v0) >> shift_, tv1 = std::min((th_ << shift_) - 1, v1) >> shift_;
-    farthest = 0;
-    nearest = kNone;
-    for (int tv = tv0; tv <= tv1; ++tv)
-      for (int tu = tu0; tu <= tu1; ++tu) {
-        const std::size_t i = static_cast<std::size_t>(tv * tw_ + tu);
-        farthest = std::max<int>(farthest, far_[i]);
-        nearest = std::min<int>(nearest, near_[i]);
-      }
-  }
-
- private:
-  static int tiles_for(int pixels, int shift) { return (pixels + (1 << shift) - 1) >> shift; }
-  std::array<std::uint16_t, kMaxTiles> far_{}, near_{};
-  int shift_ = 4, tw_ = 0, th_ = 0;
-};
-
 enum class BrickFate { unchanged, visit };
 
 // Whether a brick (corners in the camera frame) can change. Unchanged when all corners are in
@@ -153,27 +92,19 @@ BrickFate brick_fate(const Eigen::Vector3f corners[8], bool saturated_free, cons
   return BrickFate::visit;
 }
 
-}  // namespace
-
-void tsdf_integrate_q15(TsdfVolume& volume, BrickGrid& bricks, ImageView<const std::uint16_t> depth_mm,
-                        const Intrinsics& K, const Pose& T_volume_from_cam, float min_depth_m, float max_depth_m,
-                        SimdPath path) {
-  tsdf_integrate_q15(volume, bricks, depth_mm, 0.001f, K, T_volume_from_cam, min_depth_m, max_depth_m, path);
-}
-
-void tsdf_integrate_q15(TsdfVolume& volume, BrickGrid& bricks, ImageView<const std::uint16_t> depth_mm,
-                        float metres_per_unit, const Intrinsics& K, const Pose& T_volume_from_cam, float min_depth_m,
-                        float max_depth_m, SimdPath path) {
-  if (depth_mm.empty() || bricks.brick_count() == 0 || !(metres_per_unit > 0.0f)) return;
+// The row bodies' per-frame constants that do not depend on the pose: depth, intrinsics, the
+// SDF scale and the valid depth range in depth units.
+IntegrateRowParams frame_row_params(const TsdfVolume& volume, ImageView<const std::uint16_t> depth,
+                                    float metres_per_unit, const Intrinsics& K, float min_depth_m, float max_depth_m) {
   IntegrateRowParams p;
-  p.depth = depth_mm.data;
-  p.stride = depth_mm.stride;
+  p.depth = depth.data;
+  p.stride = depth.stride;
   p.fx = K.fx;
   p.fy = K.fy;
   p.cx = K.cx;
   p.cy = K.cy;
-  p.u_limit = static_cast<float>(depth_mm.width) - 0.5f;
-  p.v_limit = static_cast<float>(depth_mm.height) - 0.5f;
+  p.u_limit = static_cast<float>(depth.width) - 0.5f;
+  p.v_limit = static_cast<float>(depth.height) - 0.5f;
   p.truncation_m = volume.truncation();
   p.raw_per_m = static_cast<float>(Voxel::kMaxRaw) / volume.truncation();
   p.metres_per_unit = metres_per_unit;
@@ -181,78 +112,108 @@ void tsdf_integrate_q15(TsdfVolume& volume, BrickGrid& bricks, ImageView<const s
   p.min_unit = std::max(1, static_cast<int>(std::ceil(min_depth_m * units_per_m - 1e-3f)));
   p.max_unit = std::min(65535, static_cast<int>(std::floor(max_depth_m * units_per_m + 1e-3f)));
   p.max_weight = volume.config().max_weight;
-  DepthTiles tiles;
-  tiles.build(depth_mm, p.min_unit, p.max_unit);
-  const int far_unit = tiles.farthest();
-  if (far_unit == 0) return;  // nothing measured: no voxel changes
+  return p;
+}
 
-  const Pose T_cam_from_volume = T_volume_from_cam.inverse();
-  const Eigen::Matrix3f R = T_cam_from_volume.linear().cast<float>();
-  const Eigen::Vector3f t = T_cam_from_volume.translation().cast<float>();
-  const Eigen::Vector3f& h = volume.voxel_size();
-  const Eigen::Vector3f step_x = R.col(0) * h.x();
-  const Eigen::Vector3f edge_x = step_x, edge_y = R.col(1) * h.y(), edge_z = R.col(2) * h.z();
-  for (int i = 0; i < fixed_detail::kRowMax; ++i) {
-    const Eigen::Vector3f o = step_x * static_cast<float>(i);
-    p.lane_x[i] = o.x();
-    p.lane_y[i] = o.y();
-    p.lane_z[i] = o.z();
+// One frame's pass over the bricks: the pose, the frustum's half-spaces in the volume frame and
+// how far a super-brick, a brick and a row reach across them, and the bricks visited so far.
+class BrickPass {
+ public:
+  static constexpr int kB = BrickGrid::kSize;
+  static constexpr int kS = 1 << BrickGrid::kSuperShift;
+
+  // far_unit: the frame's farthest valid depth. Fills p's per-voxel offsets along a row.
+  BrickPass(TsdfVolume& volume, BrickGrid& bricks, const Intrinsics& K, const Pose& T_volume_from_cam,
+            const DepthTiles& tiles, int far_unit, IntegrateBrickFn brick_fn, IntegrateRowParams& p)
+      : volume_(volume), bricks_(bricks), K_(K), tiles_(tiles), brick_fn_(brick_fn), p_(p), h_(volume.voxel_size()) {
+    const Pose T_cam_from_volume = T_volume_from_cam.inverse();
+    R_ = T_cam_from_volume.linear().cast<float>();
+    t_ = T_cam_from_volume.translation().cast<float>();
+    const Eigen::Vector3f step_x = R_.col(0) * h_.x();
+    edge_x_ = step_x;
+    edge_y_ = R_.col(1) * h_.y();
+    edge_z_ = R_.col(2) * h_.z();
+    for (int i = 0; i < fixed_detail::kRowMax; ++i) {
+      const Eigen::Vector3f o = step_x * static_cast<float>(i);
+      p.lane_x[i] = o.x();
+      p.lane_y[i] = o.y();
+      p.lane_z[i] = o.z();
+    }
+    // Culling by linear functions f(p_cam) = a . p_cam + b over a box of voxel centres: the box's
+    // largest value is f(centre) + sum |a . half-edge|; the box is out when that is negative.
+    const Frustum frustum(K, static_cast<float>(far_unit) * p.metres_per_unit + volume.truncation());
+    a_vol_ = frustum.a * R_;  // per volume-frame metre
+    b_vol_ = frustum.a * t_ + frustum.b;
+    const Eigen::Vector3f brick_half = h_ * (0.5f * static_cast<float>(kB - 1));
+    brick_reach_ = a_vol_.cwiseAbs() * brick_half;
+    row_half_ = 0.5f * static_cast<float>(kB - 1) * h_.x();
+    row_reach_ = a_vol_.col(0).cwiseAbs() * row_half_;
+    // The same test on each super-brick first, its reach a voxel wider than its voxel centres'
+    // box (so that float rounding cannot cull a brick its own test keeps): the frustum holds a
+    // small part of the volume, and a super-brick outside it skips 64 bricks' tests at once.
+    const Eigen::Vector3f super_half = h_ * (0.5f * static_cast<float>(kS * kB - 1) + 1.0f);
+    super_reach_ = a_vol_.cwiseAbs() * super_half;
   }
-  const IntegrateBrickFn brick_fn = brick_for(path);
 
-  // Culling by linear functions f(p_cam) = a . p_cam + b over a box of voxel centres: the box's
-  // largest value is f(centre) + sum |a . half-edge|; the box is out when that is negative.
-  const Frustum frustum(K, static_cast<float>(far_unit) * metres_per_unit + volume.truncation());
-  const Eigen::Matrix<float, 6, 3> a_vol = frustum.a * R;  // per volume-frame metre
-  const Eigen::Matrix<float, 6, 1> b_vol = frustum.a * t + frustum.b;
-  constexpr int kB = BrickGrid::kSize;
-  const Eigen::Vector3f brick_half = h * (0.5f * static_cast<float>(kB - 1));
-  const Eigen::Matrix<float, 6, 1> brick_reach = a_vol.cwiseAbs() * brick_half;
-  const float row_half = 0.5f * static_cast<float>(kB - 1) * h.x();
-  const Eigen::Matrix<float, 6, 1> row_reach = a_vol.col(0).cwiseAbs() * row_half;
+  // Visits every brick of every super-brick that the frustum touches.
+  void visit_bricks() {
+    const Eigen::Vector3i& dims = bricks_.dims();
+    const Eigen::Vector3i& super_dims = bricks_.super_dims();
+    for (int sz = 0; sz < super_dims.z(); ++sz)
+      for (int sy = 0; sy < super_dims.y(); ++sy)
+        for (int sx = 0; sx < super_dims.x(); ++sx) {
+          if (super_brick_outside(sx, sy, sz)) continue;
+          for (int bz = sz * kS; bz < std::min((sz + 1) * kS, dims.z()); ++bz)
+            for (int by = sy * kS; by < std::min((sy + 1) * kS, dims.y()); ++by)
+              for (int bx = sx * kS; bx < std::min((sx + 1) * kS, dims.x()); ++bx) visit_brick(bx, by, bz);
+        }
+  }
 
-  // The same test on each super-brick first, its reach a voxel wider than its voxel centres' box
-  // (so that float rounding cannot cull a brick its own test keeps): the frustum holds a small
-  // part of the volume, and a super-brick outside it skips 64 bricks' tests at once.
-  constexpr int kS = 1 << BrickGrid::kSuperShift;
-  const Eigen::Vector3f super_half = h * (0.5f * static_cast<float>(kS * kB - 1) + 1.0f);
-  const Eigen::Matrix<float, 6, 1> super_reach = a_vol.cwiseAbs() * super_half;
+  // The skip flags around the bricks the pass changed.
+  void refresh_skip() {
+    if (hi_.x() >= 0) bricks_.refresh_skip(lo_ - Eigen::Vector3i::Ones(), hi_);
+  }
 
-  const Eigen::Vector3i& n = volume.resolution();
-  const Eigen::Vector3i& dims = bricks.dims();
-  const Eigen::Vector3i& super_dims = bricks.super_dims();
-  std::int16_t* sdf = volume.sdf_data();
-  std::uint8_t* weight = volume.weight_data();
-  Eigen::Vector3i lo = dims, hi = Eigen::Vector3i::Constant(-1);
-  // One brick: culled, or integrated and its statistics refreshed.
-  const auto visit_brick = [&](int bx, int by, int bz) {
-    const Eigen::Vector3i v0(bx * kB, by * kB, bz * kB);
-    // Full-brick extents for border bricks too: a larger box only culls less.
-    const Eigen::Vector3f centre = (v0.cast<float>() + Eigen::Vector3f::Constant(0.5f * kB)).cwiseProduct(h);
-    if (((a_vol * centre + b_vol + brick_reach).array() < 0.0f).any()) return;
-    const Eigen::Vector3i v1 = (v0 + Eigen::Vector3i::Constant(kB)).cwiseMin(n);
-    const Eigen::Vector3f lo_cam = R * volume.voxel_center(v0.x(), v0.y(), v0.z()) + t;
+ private:
+  bool super_brick_outside(int sx, int sy, int sz) const {
+    const Eigen::Vector3f super_centre = (Eigen::Vector3i(sx, sy, sz).cast<float>() * static_cast<float>(kS * kB) +
+                                          Eigen::Vector3f::Constant(0.5f * static_cast<float>(kS * kB)))
+                                             .cwiseProduct(h_);
+    return ((a_vol_ * super_centre + b_vol_ + super_reach_).array() < 0.0f).any();
+  }
+
+  // Full-brick extents for border bricks too: a larger box only culls less.
+  bool brick_outside(const Eigen::Vector3i& v0) const {
+    const Eigen::Vector3f centre = (v0.cast<float>() + Eigen::Vector3f::Constant(0.5f * kB)).cwiseProduct(h_);
+    return ((a_vol_ * centre + b_vol_ + brick_reach_).array() < 0.0f).any();
+  }
+
+  // brick_fate of the brick with voxels v0 .. v1 - 1, whose first voxel is at lo_cam (camera frame).
+  BrickFate fate(int bx, int by, int bz, const Eigen::Vector3i& v0, const Eigen::Vector3i& v1,
+                 const Eigen::Vector3f& lo_cam) const {
     const Eigen::Vector3i span = v1 - v0 - Eigen::Vector3i::Ones();
     Eigen::Vector3f corners[8];
     for (int k = 0; k < 8; ++k)
-      corners[k] = lo_cam + edge_x * static_cast<float>((k & 1) ? span.x() : 0) +
-                   edge_y * static_cast<float>((k & 2) ? span.y() : 0) +
-                   edge_z * static_cast<float>((k & 4) ? span.z() : 0);
-    const bool saturated = bricks.saturated_free(bricks.index(bx, by, bz));
-    if (brick_fate(corners, saturated, K, tiles, volume.truncation(), h.minCoeff(), p.metres_per_unit) ==
-        BrickFate::unchanged)
-      return;
-    // Row setup by additions from the brick's first row (culling value and camera-frame
-    // start), instead of a 6x3 and a 3x3 product per row.
-    const Eigen::Vector3f c00 = volume.voxel_center(v0.x(), v0.y(), v0.z());
+      corners[k] = lo_cam + edge_x_ * static_cast<float>((k & 1) ? span.x() : 0) +
+                   edge_y_ * static_cast<float>((k & 2) ? span.y() : 0) +
+                   edge_z_ * static_cast<float>((k & 4) ? span.z() : 0);
+    const bool saturated = bricks_.saturated_free(bricks_.index(bx, by, bz));
+    return brick_fate(corners, saturated, K_, tiles_, volume_.truncation(), h_.minCoeff(), p_.metres_per_unit);
+  }
+
+  // The brick's rows for a row body. Row set-up by additions from the brick's first row (culling
+  // value and camera-frame start), instead of a 6x3 and a 3x3 product per row.
+  BrickRows rows_of(const Eigen::Vector3i& v0, const Eigen::Vector3i& v1, const Eigen::Vector3f& lo_cam) const {
+    const Eigen::Vector3i& n = volume_.resolution();
+    const Eigen::Vector3f c00 = volume_.voxel_center(v0.x(), v0.y(), v0.z());
     const Eigen::Matrix<float, 6, 1> f00 =
-        a_vol * (c00 + Eigen::Vector3f(row_half, 0.0f, 0.0f)) + b_vol + row_reach;
-    const Eigen::Matrix<float, 6, 1> df_y = a_vol.col(1) * h.y(), df_z = a_vol.col(2) * h.z();
+        a_vol_ * (c00 + Eigen::Vector3f(row_half_, 0.0f, 0.0f)) + b_vol_ + row_reach_;
+    const Eigen::Matrix<float, 6, 1> df_y = a_vol_.col(1) * h_.y(), df_z = a_vol_.col(2) * h_.z();
     BrickRows rows;
     for (int i = 0; i < 3; ++i) {
       rows.start[i] = lo_cam[i];
-      rows.edge_y[i] = edge_y[i];
-      rows.edge_z[i] = edge_z[i];
+      rows.edge_y[i] = edge_y_[i];
+      rows.edge_z[i] = edge_z_[i];
     }
     for (int i = 0; i < 6; ++i) {
       rows.cull[i] = f00[i];
@@ -264,28 +225,63 @@ void tsdf_integrate_q15(TsdfVolume& volume, BrickGrid& bricks, ImageView<const s
     rows.rows_z = v1.z() - v0.z();
     rows.stride_y = static_cast<std::ptrdiff_t>(n.x());
     rows.stride_z = static_cast<std::ptrdiff_t>(n.x()) * n.y();
-    const std::size_t first = volume.index(v0.x(), v0.y(), v0.z());
-    rows.sdf = sdf + first;
-    rows.weight = weight + first;
-    const bool touched = brick_fn(p, rows);
+    const std::size_t first = volume_.index(v0.x(), v0.y(), v0.z());
+    rows.sdf = volume_.sdf_data() + first;
+    rows.weight = volume_.weight_data() + first;
+    return rows;
+  }
+
+  // One brick: culled, or integrated and its statistics refreshed.
+  void visit_brick(int bx, int by, int bz) {
+    const Eigen::Vector3i v0(bx * kB, by * kB, bz * kB);
+    if (brick_outside(v0)) return;
+    const Eigen::Vector3i v1 = (v0 + Eigen::Vector3i::Constant(kB)).cwiseMin(volume_.resolution());
+    const Eigen::Vector3f lo_cam = R_ * volume_.voxel_center(v0.x(), v0.y(), v0.z()) + t_;
+    if (fate(bx, by, bz, v0, v1, lo_cam) == BrickFate::unchanged) return;
+    const bool touched = brick_fn_(p_, rows_of(v0, v1, lo_cam));
     if (!touched) return;  // no row ran: the brick and its skip flags are unchanged
-    bricks.set_brick(bx, by, bz, BrickGrid::scan_brick(volume, bx, by, bz));
-    lo = lo.cwiseMin(Eigen::Vector3i(bx, by, bz));
-    hi = hi.cwiseMax(Eigen::Vector3i(bx, by, bz));
-  };
-  for (int sz = 0; sz < super_dims.z(); ++sz)
-    for (int sy = 0; sy < super_dims.y(); ++sy)
-      for (int sx = 0; sx < super_dims.x(); ++sx) {
-        const Eigen::Vector3f super_centre =
-            (Eigen::Vector3i(sx, sy, sz).cast<float>() * static_cast<float>(kS * kB) +
-             Eigen::Vector3f::Constant(0.5f * static_cast<float>(kS * kB)))
-                .cwiseProduct(h);
-        if (((a_vol * super_centre + b_vol + super_reach).array() < 0.0f).any()) continue;
-        for (int bz = sz * kS; bz < std::min((sz + 1) * kS, dims.z()); ++bz)
-          for (int by = sy * kS; by < std::min((sy + 1) * kS, dims.y()); ++by)
-            for (int bx = sx * kS; bx < std::min((sx + 1) * kS, dims.x()); ++bx) visit_brick(bx, by, bz);
-      }
-  if (hi.x() >= 0) bricks.refresh_skip(lo - Eigen::Vector3i::Ones(), hi);
+    bricks_.set_brick(bx, by, bz, BrickGrid::scan_brick(volume_, bx, by, bz));
+    lo_ = lo_.cwiseMin(Eigen::Vector3i(bx, by, bz));
+    hi_ = hi_.cwiseMax(Eigen::Vector3i(bx, by, bz));
+  }
+
+  TsdfVolume& volume_;
+  BrickGrid& bricks_;
+  const Intrinsics& K_;
+  const DepthTiles& tiles_;
+  const IntegrateBrickFn brick_fn_;
+  const IntegrateRowParams& p_;
+  const Eigen::Vector3f h_;
+  Eigen::Matrix3f R_;  // camera from volume
+  Eigen::Vector3f t_;
+  Eigen::Vector3f edge_x_, edge_y_, edge_z_;  // a voxel step along each volume axis, camera frame
+  Eigen::Matrix<float, 6, 3> a_vol_;
+  Eigen::Matrix<float, 6, 1> b_vol_;
+  Eigen::Matrix<float, 6, 1> brick_reach_, row_reach_, super_reach_;
+  float row_half_ = 0.0f;
+  Eigen::Vector3i lo_ = bricks_.dims(), hi_ = Eigen::Vector3i::Constant(-1);  // bricks changed
+};
+
+}  // namespace
+
+void tsdf_integrate_q15(TsdfVolume& volume, BrickGrid& bricks, ImageView<const std::uint16_t> depth_mm,
+                        const Intrinsics& K, const Pose& T_volume_from_cam, float min_depth_m, float max_depth_m,
+                        SimdPath path) {
+  tsdf_integrate_q15(volume, bricks, depth_mm, 0.001f, K, T_volume_from_cam, min_depth_m, max_depth_m, path);
+}
+
+void tsdf_integrate_q15(TsdfVolume& volume, BrickGrid& bricks, ImageView<const std::uint16_t> depth,
+                        float metres_per_unit, const Intrinsics& K, const Pose& T_volume_from_cam, float min_depth_m,
+                        float max_depth_m, SimdPath path) {
+  if (depth.empty() || bricks.brick_count() == 0 || !(metres_per_unit > 0.0f)) return;
+  IntegrateRowParams p = frame_row_params(volume, depth, metres_per_unit, K, min_depth_m, max_depth_m);
+  DepthTiles tiles;
+  tiles.build(depth, p.min_unit, p.max_unit);
+  const int far_unit = tiles.farthest();
+  if (far_unit == 0) return;  // nothing measured: no voxel changes
+  BrickPass pass(volume, bricks, K, T_volume_from_cam, tiles, far_unit, brick_for(path), p);
+  pass.visit_bricks();
+  pass.refresh_skip();
 }
 
 }  // namespace sf::pipe
