@@ -82,87 +82,104 @@ FrameResult Pipeline::process(DepthView depth_mm) {
   FrameResult result;
   const FramePlan plan = deadline_.plan();
   result.deadline_level = plan.level;
-  const auto t0 = Clock::now();
+  StageClock clock;
+  clock.start = Clock::now();
   if (!preprocess_stage(depth_mm)) {
     result.track.reason = "frame size does not match init()";
     return result;
   }
-  const auto t1 = Clock::now();
+  clock.preprocessed = Clock::now();
   probe(Stage::preprocess);
+  const bool first = frames_integrated_ == 0;  // the first frame is not tracked: it starts the model
+  result.track = first ? start_model() : track_frame(plan);
+  clock.tracked = Clock::now();
+  if (!first) probe(Stage::track);
+  update_model(plan, first, result, clock);
+  record_times(plan, first, clock, result);
+  return result;
+}
 
-  if (frames_integrated_ == 0) {
-    // The first frame defines the world, but only one with depth to build on: sensors send
-    // blank frames while they warm up, and an empty model could never be tracked against.
-    const auto& vertices = live_.levels[0].vertices;
-    int valid = 0;
-    for (std::size_t i = 0; i < vertices.size(); ++i) valid += is_valid(vertices.data()[i]);
-    result.track.valid_pixels = valid;
-    result.track.T_volume_from_cam = T_volume_from_cam_;
-    const float needed = config_.icp.min_inlier_fraction * static_cast<float>(vertices.size());
-    if (valid > 0 && static_cast<float>(valid) >= needed) {
-      result.track.state = TrackingState::ok;
-      result.track.reason = "first frame";
-    } else {
-      result.track.reason = "too little depth to start the model";
-    }
+TrackResult Pipeline::start_model() const {
+  // The first frame defines the world, but only one with depth to build on: sensors send
+  // blank frames while they warm up, and an empty model could never be tracked against.
+  TrackResult track;
+  const auto& vertices = live_.levels[0].vertices;
+  int valid = 0;
+  for (std::size_t i = 0; i < vertices.size(); ++i) valid += is_valid(vertices.data()[i]);
+  track.valid_pixels = valid;
+  track.T_volume_from_cam = T_volume_from_cam_;
+  const float needed = config_.icp.min_inlier_fraction * static_cast<float>(vertices.size());
+  if (valid > 0 && static_cast<float>(valid) >= needed) {
+    track.state = TrackingState::ok;
+    track.reason = "first frame";
   } else {
-    // Constant-velocity guess while tracking holds. After a loss: the model maps as raycast
-    // from the last good pose (once more, when the deadline policy had skipped that raycast),
-    // and a search around that pose (recovery_guess), with the allowed jump growing with every
-    // lost frame since the camera kept moving meanwhile.
-    if (lost_streak_ > 0 && !model_at_last_pose_) {
-      raycast_stage();
-      T_volume_from_model_cam_ = T_volume_from_cam_;
-      model_at_last_pose_ = true;
-    }
-    IcpConfig icp = config_.icp;
-    icp.iterations_coarse_to_fine.back() = plan.finest_iterations;
-    const float growth = static_cast<float>(1 + std::min(lost_streak_, kMaxLostGateGrowth - 1));
-    icp.max_translation_per_frame_m *= growth;
-    icp.max_rotation_per_frame_deg = std::min(180.0f, icp.max_rotation_per_frame_deg * growth);
-    result.track = lost_streak_ == 0 ? track_stage(T_volume_from_cam_ * velocity_, icp) : search_stage(icp);
-    if (result.track.state == TrackingState::ok) {
-      velocity_ = lost_streak_ == 0 ? T_volume_from_cam_.inverse() * result.track.T_volume_from_cam : Pose::Identity();
-      T_volume_from_cam_ = result.track.T_volume_from_cam;
-      lost_streak_ = 0;
-    } else {
-      velocity_ = Pose::Identity();
-      ++lost_streak_;
-    }
+    track.reason = "too little depth to start the model";
   }
-  const auto t2 = Clock::now();
-  if (frames_integrated_ > 0) probe(Stage::track);
+  return track;
+}
 
+TrackResult Pipeline::track_frame(const FramePlan& plan) {
+  // Constant-velocity guess while tracking holds. After a loss: the model maps as raycast
+  // from the last good pose (once more, when the deadline policy had skipped that raycast),
+  // and a search around that pose (recovery_guess), with the allowed jump growing with every
+  // lost frame since the camera kept moving meanwhile.
+  if (lost_streak_ > 0 && !model_at_last_pose_) {
+    raycast_stage();
+    T_volume_from_model_cam_ = T_volume_from_cam_;
+    model_at_last_pose_ = true;
+  }
+  IcpConfig icp = config_.icp;
+  icp.iterations_coarse_to_fine.back() = plan.finest_iterations;
+  const float growth = static_cast<float>(1 + std::min(lost_streak_, kMaxLostGateGrowth - 1));
+  icp.max_translation_per_frame_m *= growth;
+  icp.max_rotation_per_frame_deg = std::min(180.0f, icp.max_rotation_per_frame_deg * growth);
+  TrackResult track = lost_streak_ == 0 ? track_stage(T_volume_from_cam_ * velocity_, icp) : search_stage(icp);
+  if (track.state == TrackingState::ok) {
+    velocity_ = lost_streak_ == 0 ? T_volume_from_cam_.inverse() * track.T_volume_from_cam : Pose::Identity();
+    T_volume_from_cam_ = track.T_volume_from_cam;
+    lost_streak_ = 0;
+  } else {
+    velocity_ = Pose::Identity();
+    ++lost_streak_;
+  }
+  return track;
+}
+
+void Pipeline::update_model(const FramePlan& plan, bool first, FrameResult& result, StageClock& clock) {
   // While lost, the model stays as it was, and the next frame is tracked against it again.
   // (Before the first integration there is no model yet: the next frame starts it.)
   // The first frame always integrates and raycasts: there is no model before it.
   const bool tracked = result.track.state == TrackingState::ok;
-  const bool first = frames_integrated_ == 0;
-  auto t3 = t2;
-  auto t4 = t2;
+  clock.integrated = clock.tracked;
+  clock.raycast = clock.tracked;
   if (tracked && (plan.integrate || first)) {
     integrate_stage();
     ++frames_integrated_;
     result.integrated = true;
-    t3 = Clock::now();
+    clock.integrated = Clock::now();
     probe(Stage::integrate);
   }
   if (tracked && (plan.raycast || first)) {
     raycast_stage();
     T_volume_from_model_cam_ = T_volume_from_cam_;
     result.raycast = true;
-    t4 = Clock::now();
+    clock.raycast = Clock::now();
     probe(Stage::raycast);
   } else {
-    t4 = t3;
+    clock.raycast = clock.integrated;
   }
   if (tracked) model_at_last_pose_ = result.raycast;
+}
+
+void Pipeline::record_times(const FramePlan& plan, bool first, const StageClock& clock, FrameResult& result) {
   // A test's extra stage time counts as if the stage had taken it (see StageDelays).
-  const bool tracking_ran = !first;  // the first frame is not tracked: it starts the model
-  result.times.preprocess_ms = ms_between(t0, t1) + test_delays_.preprocess_ms;
-  result.times.track_ms = ms_between(t1, t2) + (tracking_ran ? test_delays_.track_ms : 0.0);
-  result.times.integrate_ms = ms_between(t2, t3) + (result.integrated ? test_delays_.integrate_ms : 0.0);
-  result.times.raycast_ms = ms_between(t3, t4) + (result.raycast ? test_delays_.raycast_ms : 0.0);
+  const bool tracking_ran = !first;
+  result.times.preprocess_ms = ms_between(clock.start, clock.preprocessed) + test_delays_.preprocess_ms;
+  result.times.track_ms = ms_between(clock.preprocessed, clock.tracked) + (tracking_ran ? test_delays_.track_ms : 0.0);
+  result.times.integrate_ms =
+      ms_between(clock.tracked, clock.integrated) + (result.integrated ? test_delays_.integrate_ms : 0.0);
+  result.times.raycast_ms =
+      ms_between(clock.integrated, clock.raycast) + (result.raycast ? test_delays_.raycast_ms : 0.0);
   result.times.total_ms = result.times.preprocess_ms + result.times.track_ms + result.times.integrate_ms +
                           result.times.raycast_ms;
 
@@ -174,8 +191,8 @@ FrameResult Pipeline::process(DepthView depth_mm) {
   cost.integrated = result.integrated;
   cost.raycast_ms = result.times.raycast_ms;
   cost.raycast = result.raycast;
+  const bool tracked = result.track.state == TrackingState::ok;
   deadline_.observe(plan, cost, tracked && !first);
-  return result;
 }
 
 TrackResult Pipeline::search_stage(const IcpConfig& icp) {

@@ -6,6 +6,7 @@
 // kernels is checked against. Only the chosen engine's buffers are allocated, all in init();
 // process() never allocates.
 #include <array>
+#include <chrono>
 #include <cstddef>
 #include <string>
 
@@ -93,8 +94,20 @@ class Pipeline {
   void set_stage_probe(StageProbe fn) { stage_probe_ = fn; }
 
  private:
+  // When process()'s stages ended; a stage that did not run ends where the one before it did.
+  struct StageClock {
+    std::chrono::steady_clock::time_point start, preprocessed, tracked, integrated, raycast;
+  };
+
   bool fixed() const { return config_.kernels == KernelEngine::fixed; }
   bool init_engine(const Intrinsics& input, std::string* error);
+  // The steps of process() (pipeline.cpp).
+  TrackResult start_model() const;               // the first frame: whether it has the depth to start on
+  TrackResult track_frame(const FramePlan& plan);  // later frames: ICP, or a search while lost
+  // Integrates and raycasts as plan says (neither while lost; both on the first frame).
+  void update_model(const FramePlan& plan, bool first, FrameResult& result, StageClock& clock);
+  // The stage times into result, and the frame's cost into the deadline policy.
+  void record_times(const FramePlan& plan, bool first, const StageClock& clock, FrameResult& result);
   // The engine-specific stages (pipeline_stages.cpp).
   bool preprocess_stage(DepthView depth_mm);  // fills live_
   TrackResult track_stage(const Pose& guess, const IcpConfig& icp);
