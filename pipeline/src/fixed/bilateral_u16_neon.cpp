@@ -1,19 +1,20 @@
 // NEON body of bilateral_u16: 16 pixels a step, every pixel of an image at least 16 wide
 // (narrower ones go through bilateral_u16_at). The 64-entry Q0.8 range table sits in four
-// registers and one TBL looks up sixteen weights (an index past it reads 0). Differences are taken in 16-bit
-// lanes: a difference with a non-zero weight is below 2^15 (kMaxBilateralRangeShift), and a
-// zero weight makes the others harmless.
+// registers and one TBL looks up sixteen weights (an index past it reads 0). Differences are
+// taken in 16-bit lanes: a difference with a non-zero weight is below 2^15
+// (kMaxBilateralRangeShift), and a zero weight makes the others harmless.
 //
 // Borders: a window that leaves the image reads zeros there (a step whose window is partly
 // outside is copied into a zero-padded scratch first; rows outside are skipped), and a zero
 // sample has weight 0, as bilateral_u16_at leaves out both. The last step of a row overlaps
 // the one before it when the width is not a multiple of 16 (the output is not the input).
 //
-// Instruction count (what tests/insn/count-aarch64.sh tracks): the taps of a window row are
-// unrolled for the usual radii, the rounding (|d - c| + half) >> shift is one URSHL (computed
-// without overflow, then saturated to a byte: past the table either way), and the test for
-// invalid samples is left out of a step whose valid centres are all so deep that a zero sample
-// is past the table anyway (kept for nearer ones, and for every sample when a centre is near).
+// Shaped for few instructions (tests/insn/count-aarch64.sh counts them): the taps of a window
+// row are unrolled for the usual radii, the rounding (|d - c| + half) >> shift is one URSHL
+// (computed without overflow, then saturated to a byte: past the table either way), and the
+// test for invalid samples is left out of a step whose valid centres are all so deep that a zero
+// sample is past the table anyway (kept for nearer ones, and for every sample when a centre is
+// near).
 // Built without GCC's scheduling before register allocation (pipeline/CMakeLists.txt).
 #if defined(__aarch64__)
 #include <arm_neon.h>

@@ -1,6 +1,6 @@
 // downsample_maps_f32: the model's coarse levels, as downsample_maps() (maps.cpp) makes them,
-// with a NEON body (4 coarse pixels a step); x86 runs the scalar body (0.35 ms a frame there,
-// measured, against 3.8 M instructions a frame on aarch64, where it counts). Bit-exact with
+// with a NEON body (4 coarse pixels a step); x86 runs the scalar body (a small share of its
+// frame there, where on aarch64 the NEON body pays). Bit-exact with
 // downsample_maps() on x86 and across paths everywhere: the same float operations in Eigen's
 // x86 order, no FMA contraction.
 #include <cmath>

@@ -6,7 +6,7 @@
 // two passes, so that neither loop spills its accumulators. pack_neon: the live points, 4
 // pixels a step.
 //
-// Instruction count (what tests/insn/count-aarch64.sh tracks) is what the layout below is for:
+// Shaped for few instructions (tests/insn/count-aarch64.sh counts them):
 // the rotations stay in five registers and are multiplied by lane (see opaque()), the model
 // offsets are byte offsets (no extension when they address a load), the inliers are counted in
 // a vector, and the rows carry w * r rather than r, so the second pass needs no products for

@@ -1,6 +1,7 @@
 // The AVX2 brick body of tsdf_integrate_q15: each brick row (8 voxels) as 8 float lanes, fused
-// as 8 int16 lanes, with the frame's constants broadcast once per brick. Compiled for every x86-64 build, with target attributes, so the binary still
-// runs on a CPU without AVX2 (the dispatcher only calls it where simd_path_available says so).
+// as 8 int16 lanes, with the frame's constants broadcast once per brick. Compiled for every
+// x86-64 build, with target attributes, so the binary still runs on a CPU without AVX2 (the
+// dispatcher only calls it where simd_path_available says so).
 #if defined(__x86_64__) || defined(__i386__)
 
 #include <immintrin.h>

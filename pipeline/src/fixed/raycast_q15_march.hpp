@@ -75,14 +75,8 @@ inline void restart(March& m, float t_min, float t_max) {
 // and the fused model. Behind d it also spans two voxels, room for the march's step past the
 // crossing (a fused surface behind the measured one is found by marching through positive
 // samples, whose steps shrink to half a voxel near it). In front it needs only room for one
-// positive sample before the crossing: a voxel and a quarter of the truncation. Measured on the
-// fr1/rpy clip (aarch64): 7.5% fewer raycast instructions than the full band in front, fr1/rpy
-// ATE 0.02486 m against 0.02483 m, every frame tracked; with no truncation at all in front, 9%
-// fewer but ATE 0.02495 m. Behind, the truncation band was part of the window until 2026-12:
-// without it the clip's march takes 9% fewer samples (scalar, frames 0-11: 266 -> 241 thousand,
-// all of them in rays that find no surface), the hits stay (34 fewer of 45 thousand a frame),
-// and fr1/rpy's ATE is 0.02416 m against 0.02426 m; the tabletop's 0.42 mm either way.
-// The window is [d - (front + noise), d + (back + noise)]: window_front_base and
+// positive sample before the crossing: a voxel and a quarter of the truncation (with none of the
+// truncation, tracking was measurably worse). The window is [d - (front + noise), d + (back + noise)]: window_front_base and
 // window_back_base hold the parts that do not depend on d.
 inline float window_front_base(float truncation, float voxel) { return 0.25f * truncation + voxel; }
 inline float window_back_base(float voxel) { return 2.0f * voxel; }

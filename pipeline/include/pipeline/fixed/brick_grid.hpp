@@ -90,7 +90,9 @@ class BrickGrid {
   // below the lowest changed brick.
   void refresh_skip(Eigen::Vector3i lo, Eigen::Vector3i hi);
 
-  // One brick's state, recomputed from the volume.
+  // One brick's state, recomputed from the volume: a whole brick row (8 int16 SDF, 8 uint8
+  // weights) a step with SSE2 on x86-64 or NEON on aarch64, rows cut by the volume's border (and
+  // targets without either) by the scalar loop; the same state either way.
   static BrickState scan_brick(const TsdfVolume& volume, int bx, int by, int bz);
 
  private:

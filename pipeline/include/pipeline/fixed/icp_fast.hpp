@@ -1,37 +1,11 @@
 #pragma once
-// Fast frame-to-model tracker: the reference track() (pipeline/icp.hpp) with its correspondence
-// search and normal-equation reduction vectorised (AVX2, SSE4.1, NEON, scalar). Same levels,
-// thresholds, depth-noise weights, LOST verdicts and convergence rule (config.converged_increment)
-// as the reference.
-//
-// How it differs from the reference, and why it stays in parity:
-// - The live points of each level that have a vertex and a normal are packed once per track()
-//   call into SoA scratch (with their depth-noise weight): the live maps do not change between
-//   the 19 iterations, so every iteration reads aligned rows and skips holes.
-// - The correspondence search does the reference's float operations in the reference's order
-//   (Eigen's 3-term sums are p0 + (p1 + p2) on x86), with contraction into FMA switched off in
-//   these files: on x86 every path finds the same correspondences as the float reference, bit
-//   for bit, and all paths on all targets find the same ones as each other (tested).
-// - icp_reduce_f32: 6x6 normal equations in float with FMA, per SIMD lane, over at most
-//   kIcpFlushLength terms per lane, then summed in double (see "Overflow behaviour").
-//
-// Overflow behaviour (icp_reduce_f32): the accumulators are float partial sums of w*a_i*a_j,
-// w*a_i*r (NEON: a_i*(w*r), as many roundings), r*r and w, one per SIMD lane, added into
-// double totals after at most kIcpFlushLength terms a lane. Nothing overflows: |a| <= |v| + 1
-// with v in the volume (metres, < 1e3), w <= ~3 (the weight of a point at 0.4 m), |r| <= the
-// distance threshold, so a term is < 1e7 and 64 of them < 1e9, far below FLT_MAX; the double
-// totals hold 2^53 of those. Precision: a partial of n <= 64 float terms is within
-// (n + 2) * 2^-24 of the sum of the terms' magnitudes, and adding partials in double loses
-// nothing measurable; every path is tested against that bound, against all-double sums of the
-// same rows (FixedIcp.EveryPathFindsTheSameInliersAndBoundedSumsAtVectorWidths). The sums are
-// not bit-exact across paths (lanes group the terms differently); the inlier counts are.
-// Why float, not integers (measured, FixedIcp.FloatPartialsSolveAsDoubleDoesAndIntegersDoNot, a
-// 320x240 analytic scene, 3.4 cm increment): the solved increment differs from the all-double
-// one by 2.6e-9 m with float partials, and by 2.3e-7 m (~90x more) with integer accumulation
-// in int64 of Q-format rows (a in Q4.11, r in Q0.15 of 0.1 m, w in Q2.13: three factors of a
-// product and 2^17 terms leave int64 no room for finer formats). Float FMA also costs fewer
-// instructions than widening integer multiplies on both NEON and AVX2. Float partials summed in
-// double keep parity with the reference's double sums.
+// IcpFast: the fixed engine's frame-to-model tracker, the reference track() (pipeline/icp.hpp)
+// with its correspondence search and normal-equation reduction vectorised (icp_reduce_f32). Same
+// levels, thresholds, depth-noise weights, LOST verdicts and convergence rule
+// (config.converged_increment) as the reference. The live points of each level that have a
+// vertex and a normal are packed once per track() into SoA scratch, with their depth-noise
+// weight: the live maps do not change between iterations, so every iteration reads aligned rows
+// and skips holes.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -105,10 +79,32 @@ IcpStep make_icp_step(const Pose& T_volume_from_cam, const Pose& T_model_cam_fro
 // The per-correspondence kernel (shared by every path; SIMD bodies use it for their tails).
 bool icp_fast_row(const IcpPoints& points, int i, const IcpModelView& model, const IcpStep& step, IcpFastRow& row);
 
-// Correspondence search and reduction over all points. normal_equations = false fills only
-// inliers and residual_sq (the final verdict pass, which IcpFast::track makes only when the
-// finest level did not converge: otherwise its last iteration's sums judge the pose). A path this
-// CPU lacks runs the scalar body.
+// @brief One ICP pass over all points: each point's model correspondence (projective
+//        association, distance and normal-angle thresholds) and the point-to-plane normal
+//        equations, as the reference's accumulate() forms them.
+// @param path     scalar, sse41 (4 points a step), avx2 (8) or neon (4), the tails by the scalar
+//                 body; a path this CPU lacks runs the scalar body.
+// @param points   live points of one level, camera frame, metres.
+// @param model    the model maps of the same level, volume frame, metres.
+// @param step     the pass's poses, intrinsics and thresholds (make_icp_step), float.
+// @param normal_equations  false fills only inliers and residual_sq: the verdict pass, which
+//                 IcpFast::track makes only when the finest level did not converge (otherwise its
+//                 last iteration's sums judge the pose).
+// The search does the reference's float operations in the reference's order (Eigen's 3-term sums
+// are p0 + (p1 + p2) on x86), without FMA contraction: every path finds the same correspondences
+// as the others, and on x86 as the float reference, bit for bit (tested).
+// Scaling and overflow: the sums are float partials of w*a_i*a_j, w*a_i*r (NEON: a_i*(w*r), as
+// many roundings), r*r and w, one per SIMD lane, with FMA, added into double totals after at most
+// kIcpFlushLength terms a lane. Nothing overflows: |a| <= |v| + 1 with v in the volume (metres,
+// < 1e3), w <= ~3 (a point at 0.4 m), |r| <= the distance threshold, so a term is < 1e7 and 64 of
+// them < 1e9, far below FLT_MAX; the double totals hold 2^53 of those. A partial of n <= 64 terms
+// is within (n + 2) * 2^-24 of the sum of the terms' magnitudes; every path is tested against
+// that bound and all-double sums (FixedIcp.EveryPathFindsTheSameInliersAndBoundedSumsAtVectorWidths).
+// The sums are not bit-exact across paths (lanes group the terms differently); inlier counts are.
+// Float, not integers: Q-format rows accumulated in int64 (three factors a product, 2^17 terms,
+// no room for finer formats) solve the increment far less closely to the all-double one
+// (FixedIcp.FloatPartialsSolveAsDoubleDoesAndIntegersDoNot), and FMA costs fewer instructions
+// than widening integer multiplies on NEON and AVX2.
 IcpSums icp_reduce_f32(SimdPath path, const IcpPoints& points, const IcpModelView& model, const IcpStep& step,
                        bool normal_equations = true);
 
@@ -116,15 +112,24 @@ IcpSums icp_reduce_f32(SimdPath path, const IcpPoints& points, const IcpModelVie
 // The largest float below 0.5 makes the halves round away from zero and nothing else round up.
 inline constexpr float kRoundBias = 0.49999997f;
 
-// downsample_maps() (pipeline/maps.hpp) with a NEON body: the same result, bit for bit, on
-// every path (and as downsample_maps() itself on x86). Samples farther than kDownsampleSpread
-// from a block's first valid one are left out, as there.
+// @brief downsample_maps() (pipeline/maps.hpp): each coarse pixel the mean vertex and the
+//        normalised sum of the normals of its 2x2 fine block's valid pixels within
+//        kDownsampleSpread of the first valid one (invalid when none is, or the sum is 0).
+// @param fine, coarse  model maps (volume frame, metres), coarse half of fine's size.
+// @param path          neon: 4 coarse pixels a step, the row's tail by the scalar body; every
+//                      other path runs the scalar body.
+// The same float operations in Eigen's x86 order, without FMA contraction: the same maps, bit for
+// bit, on every path, and on x86 as downsample_maps() itself. Float throughout; nothing overflows
+// (sums of four points in the volume). Never allocates.
 inline constexpr float kDownsampleSpread = 0.05f;  // metres
 void downsample_maps_f32(const SurfaceMaps& fine, SurfaceMaps& coarse, SimdPath path);
 
 class IcpFast {
  public:
   void init(int width, int height);  // level-0 size: allocates the scratch
+  // @brief track()'s contract (icp.hpp): frame (camera frame) against model (volume frame, seen
+  //        from T_volume_from_model_cam), from T_volume_from_cam_guess; K is level 0's. Each pass
+  //        runs icp_reduce_f32 on path; the normal equations are solved in double. Never allocates.
   TrackResult track(const MapPyramid& frame, const MapPyramid& model, const Intrinsics& K,
                     const Pose& T_volume_from_model_cam, const Pose& T_volume_from_cam_guess, const IcpConfig& config,
                     SimdPath path);

@@ -1,16 +1,6 @@
 #pragma once
 // Vertex and normal maps of the fixed engine: float metres in the camera frame, NaN = invalid,
 // the SurfaceMaps layout the ICP reads (maps.hpp). Per element: pipeline/fixed/maps_fast_shared.hpp.
-//
-// compute_vertex_map_u16: z = depth * metres_per_unit, x = z (u - cx) / fx and y = z (v - cy) / fy
-// with the two factors from per-column and per-row tables (VertexLut), so a pixel costs three
-// multiplies. compute_normal_map_fast: compute_normal_map's neighbours and validity rule, the
-// cross product, then one reciprocal square root and three multiplies instead of a norm and
-// three divisions (the "_fast" contract: within a few float ulps of n / |n|, not bit-equal to it).
-//
-// Overflow behaviour: float throughout; depth is at most 65535 units, so z and x, y stay finite;
-// the squared length of a cross product of differences of such points cannot overflow float.
-// Every SIMD path (sse41 and avx2 share a 4-wide SSE4.1 body; neon) gives the scalar path's bits.
 #include <vector>
 
 #include <Eigen/Core>
@@ -36,12 +26,31 @@ class VertexLut {
   std::vector<float> y_;
 };
 
-// depth, lut and out the same size (else nothing is written). Never allocates.
+// @brief Back-projects a depth image: z = depth * metres_per_unit, x = z (u - cx) / fx and
+//        y = z (v - cy) / fy, the two factors from lut's per-column and per-row tables.
+// @param depth            depth in any unit, 0 = none (the pipeline: quarter millimetres).
+// @param metres_per_unit  its unit.
+// @param lut              VertexLut::init()ed for this level's intrinsics.
+// @param out              camera-frame points, metres, NaN where there is no depth.
+// @param path             scalar, sse41 and avx2 (one 4-wide SSE4.1 body), or neon.
+// Nothing is written unless depth, lut and out are the same size.
+// Scaling and overflow: float throughout; depth is at most 65535 units, so z, x and y stay
+// finite. Every path gives the scalar path's bits (no fused multiply-add). Never allocates.
 void compute_vertex_map_u16(ImageView<const std::uint16_t> depth, float metres_per_unit, const VertexLut& lut,
                             ImageView<Eigen::Vector3f> out, SimdPath path);
 
-// vertices and out the same size (else nothing is written), not aliased. spacing: how many
-// pixels away the four neighbours are (at least 1; compute_normal_map's 1). Never allocates.
+// @brief compute_normal_map's rule (maps.hpp) with a weaker numeric contract ("_fast"): n =
+//        (down - up) x (right - left) of the neighbours `spacing` pixels away, then
+//        n * (1 / sqrt(n . n)), within a few float ulps of n / |n| but not bit-equal to it. A
+//        pixel without all four neighbours and itself valid, or with n = 0, is invalid.
+// @param vertices  camera- or volume-frame points, metres, NaN = invalid.
+// @param out       unit normals, NaN = invalid; the size of vertices, not aliased (else nothing
+//                  is written).
+// @param path      scalar, sse41 and avx2 (one 4-wide SSE4.1 body), or neon.
+// @param spacing   at least 1 (compute_normal_map's).
+// Scaling and overflow: float; the squared length of a cross product of differences of points
+// within the depth range cannot overflow. Every path gives the scalar path's bits. Never
+// allocates.
 void compute_normal_map_fast(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out,
                              SimdPath path, int spacing = 1);
 

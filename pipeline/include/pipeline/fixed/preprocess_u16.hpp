@@ -1,21 +1,10 @@
 #pragma once
-// Depth preprocessing of the fixed engine, on uint16: the float reference's stages and per-element
-// rules (preprocess.hpp) on integers. Undistortion (nearest pixel, the reference's own map;
-// undistort_depth_u16, which gathers 8 pixels a step on NEON: the clip's NEON preprocessing
-// 12.6 -> 10.8 M aarch64 instructions a frame), range/ROI crop fused into the block reduction,
-// optional close and erosion, and bilateral_u16. Per-element rules: pipeline/fixed/preprocess_u16_shared.hpp.
-//
-// Every kernel takes a SimdPath (pipeline/kernels/simd_path.hpp) that this CPU runs
-// (simd_path_available) and calls one whole function for it. Paths without a body of their own
-// run the scalar one: sse41 for reduce and bilateral (AVX2 or scalar are what x86 machines pick).
-//
-// Overflow behaviour (reduce_depth_u16): int32 sums of at most factor_x * factor_y offsets
-// below 2^16; results <= 4 * max_mm <= 65532 (init() refuses max_depth_m above 16.383 m, the
-// largest depth a quarter-millimetre uint16 holds), so nothing saturates.
-// Overflow behaviour (bilateral_u16): int32 accumulators; BilateralU16Tables::init picks the
-// weight shift so the weighted-offset sum over a whole window stays below 2^31 (see
-// bilateral_u16_at); the output clamps to [0, 65535], which a weighted mean of uint16 samples
-// never reaches past.
+// Depth preprocessing of the fixed engine, on uint16: the float reference's stages and
+// per-element rules (preprocess.hpp) on integers: undistortion (nearest pixel), range/ROI crop
+// fused into the block reduction, optional close and erosion, and bilateral_u16. Per-element
+// rules: pipeline/fixed/preprocess_u16_shared.hpp. Every kernel takes a SimdPath that this CPU
+// runs (simd_path_available) and calls one whole function for it; a path without a body of its
+// own runs the scalar one.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -38,17 +27,36 @@ bool reduce_u16_params(const PreprocessConfig& config, int input_width, int inpu
 
 // Range LUT (fixedpoint RangeWeightLut as Q0.8, 64 entries of |difference| in quarter
 // millimetres, step 2^k units with the smallest k that reaches 3.5 sigma: 2 mm for 30 mm) and
-// Q0.8 spatial weights. False, with one line in *error, when
-// the radius is past kMaxBilateralRadius or a sigma is not > 0.
+// Q0.8 spatial weights. False, with one line in *error, when the radius is past
+// kMaxBilateralRadius or a sigma is not > 0.
 bool init_bilateral_u16_tables(int radius, float sigma_space_px, float sigma_depth_m, BilateralU16Tables& out,
                                std::string* error = nullptr);
 
-// Crop and block reduction: in_mm (millimetres) to out_q (quarter millimetres); out is the input
-// size divided by p's factors. False, writing nothing, when the sizes do not fit. Never allocates.
+// @brief Crop and block reduction: per output pixel, the lower median of its block's cropped
+//        samples, then the mean of those within p.max_diff_mm of it (reduce_u16_at).
+// @param in_mm  input depth, millimetres, 0 = none.
+// @param p      reduce_u16_params(): block factors, depth range and ROI (millimetres, pixels).
+// @param out_q  the input size divided by p's factors; quarter millimetres, 0 = none.
+// @param path   scalar, sse41 (runs scalar), avx2 or neon.
+// @return false, writing nothing, when the sizes do not fit.
+// Scaling and overflow: int32 sums of at most factor_x * factor_y offsets below 2^16; results are
+// at most 4 * max_mm <= 65532 (init() refuses max_depth_m above 16.383 m, the largest depth a
+// quarter-millimetre uint16 holds), so nothing saturates. Every path gives the same integers.
+// Never allocates.
 bool reduce_depth_u16(DepthView in_mm, const ReduceU16Params& p, ImageView<std::uint16_t> out_q, SimdPath path);
 
-// bilateral_u16: same size in and out, not aliased. False, writing nothing, on a size mismatch
-// or tables not built. Never allocates.
+// @brief Bilateral filter with LUT weights: out = centre + round(sum w (d - centre) / sum w) over
+//        the valid samples of the (2r+1)^2 window clipped to the image (bilateral_u16_at).
+// @param in      depth, quarter millimetres, 0 = none.
+// @param tables  init_bilateral_u16_tables(): Q0.8 range and spatial weights, the weight shift.
+// @param out     the size of in, not aliased; quarter millimetres, 0 where the centre is.
+// @param path    scalar, sse41 (runs scalar), avx2 or neon (16 pixels a step).
+// @return false, writing nothing, on a size mismatch or tables not built.
+// Scaling and overflow: a weight is (space * range) >> weight_shift <= 32512, and
+// init_bilateral_u16_tables picks the shift so that the weighted-offset sum over a whole window
+// stays below 2^31 in the int32 accumulators; the quotient is taken in float (rounded once for
+// each conversion and the division, the same on every path). The output clamps to [0, 65535],
+// which a weighted mean of uint16 samples cannot leave. Never allocates.
 bool bilateral_u16(ImageView<const std::uint16_t> in, const BilateralU16Tables& tables,
                    ImageView<std::uint16_t> out, SimdPath path);
 
@@ -67,10 +75,11 @@ class PreprocessorU16 {
   [[nodiscard]] bool run(DepthView input_mm, SimdPath path);
 
   // Compute size, millimetres (the quarter-millimetre result rounded, halves up), 0 = invalid:
-  // after undistortion, crop, reduction, close and erosion; unfiltered. For TSDF integration.
+  // after undistortion, crop, reduction, close and erosion; unfiltered. The float reference's
+  // depth_m() in whole millimetres (the parity tests compare them).
   const Image<std::uint16_t>& depth_mm() const { return depth_mm_; }
   // The same unfiltered depth before that rounding, in quarter millimetres
-  // (kFilteredMetresPerUnit): what the pipeline integrates (see tsdf_integrate_q15).
+  // (kFilteredMetresPerUnit): what the pipeline integrates, and its raycast's depth hint.
   ImageView<const std::uint16_t> depth_quarter_mm() const {
     const Image<std::uint16_t>& last = config_.erode_radius > 0 ? eroded_q_
                                        : config_.morph_close_radius > 0 ? closed_q_
@@ -103,11 +112,16 @@ class PreprocessorU16 {
   Image<std::uint16_t> filtered_;
 };
 
-// undistort_depth (preprocess.hpp) with a SIMD path: the same pixels, the same checks (false,
-// writing nothing, where it refuses). NEON gathers 8 pixels a step: their source offsets in
-// vector lanes, one load per pixel. Other paths run undistort_depth's loop (the gather is a load
-// and a select a pixel there; SSE4.1/AVX2 have no cheaper 16-bit gather).
-// Overflow behaviour: offsets y * stride + x in int32; an image holds fewer than 2^31 pixels.
+// @brief undistort_depth (preprocess.hpp) with a SIMD path: each output pixel copies its map's
+//        nearest source pixel, or 0 where it has none.
+// @param in_mm   depth, millimetres.
+// @param map     the lens's source pixels (LensUndistortion), the size of in_mm.
+// @param out_mm  the size of in_mm, not aliased.
+// @param path    neon gathers 8 pixels a step (source offsets in vector lanes, one load a pixel);
+//                other paths run undistort_depth's loop (SSE4.1 and AVX2 have no cheaper 16-bit
+//                gather).
+// @return false, writing nothing, where undistort_depth refuses the sizes.
+// Scaling and overflow: offsets y * stride + x in int32; an image holds fewer than 2^31 pixels.
 bool undistort_depth_u16(DepthView in_mm, ImageView<const SourcePixel> map, ImageView<std::uint16_t> out_mm,
                          SimdPath path);
 

@@ -1,11 +1,5 @@
 #pragma once
-// The fixed engine's depth pyramid, on uint16 in the unit of its level 0 (quarter millimetres
-// from PreprocessorU16::filtered()): the reference's KinFu pyrDown rule (pyr_down_at) on
-// integers, per element pyr_down_u16_at (pipeline/fixed/preprocess_u16_shared.hpp). Levels halve
-// width and height, dropping an odd last row/column, as DepthPyramid does.
-//
-// Overflow behaviour: four offsets of at most 65535 summed in int32; the rounded mean lies
-// between the kept samples, so it fits uint16 and nothing saturates.
+// build_pyramid_u16: the fixed engine's depth pyramid, on uint16 in the unit of its level 0.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -26,10 +20,19 @@ struct DepthPyramidU16 {
   std::size_t memory_bytes() const;
 };
 
-// Copies level0 into out.levels[0] and builds the coarser levels; samples farther than
-// 3 * sigma_depth_m (in quarter millimetres, whole units) from a block's centre sample are left
-// out of its mean. Never allocates. False, writing nothing, when level0 is not the size out was
-// initialised with. path: one this CPU runs (avx2 and neon have bodies; sse41 runs scalar).
+// @brief Copies level0 into out.levels[0] and builds each coarser level by the reference's KinFu
+//        pyrDown rule (pyr_down_at) on integers, per element pyr_down_u16_at
+//        (preprocess_u16_shared.hpp): levels halve width and height, dropping an odd last row or
+//        column, as DepthPyramid does.
+// @param level0         depth, quarter millimetres (PreprocessorU16::filtered()), 0 = none.
+// @param sigma_depth_m  samples farther than 3 * sigma_depth_m (whole quarter millimetres) from a
+//                       block's centre sample are left out of its mean.
+// @param out            init()ed at level0's size.
+// @param path           scalar, sse41 (runs scalar), avx2 or neon.
+// @return false, writing nothing, when level0 is not the size out was initialised with.
+// Scaling and overflow: four offsets of at most 65535 summed in int32; the rounded mean lies
+// between the kept samples, so it fits uint16 and nothing saturates. Every path gives the same
+// integers. Never allocates.
 bool build_pyramid_u16(ImageView<const std::uint16_t> level0, float sigma_depth_m, DepthPyramidU16& out,
                        SimdPath path);
 

@@ -1,6 +1,8 @@
 #pragma once
-// Per-correspondence ICP kernel: finds the model point for one live pixel and forms its
-// point-to-plane row. Shared by every loop over the live map.
+// Per-correspondence ICP kernel of the float reference (icp.cpp): finds the model point for one
+// live pixel and forms its point-to-plane row, in metres and float. The fast tracker's
+// icp_fast_row (pipeline/fixed/icp_fast.hpp) does the same operations in the same order; both
+// trackers weigh rows with depth_noise_weight and step their pose with apply_increment.
 #include <cmath>
 
 #include <Eigen/Core>

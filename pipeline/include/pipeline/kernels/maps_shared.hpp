@@ -1,6 +1,8 @@
 #pragma once
-// Per-element vertex and normal map kernels. Every loop over a map (scalar reference now,
-// fixed-point and NEON later) calls these, so the paths cannot drift apart.
+// Per-element vertex and normal map kernels of the float reference (maps.cpp), and the map's
+// invalid entry. Units: depth and points in metres, pixels as in Intrinsics; float throughout.
+// The fixed engine's versions (pipeline/fixed/maps_fast_shared.hpp) keep the same neighbours and
+// validity rule.
 #include <cmath>
 #include <limits>
 

@@ -1,7 +1,7 @@
 #pragma once
-// Per-element kernels of depth preprocessing and the depth pyramid. The scalar reference loops
-// (preprocess.cpp, pyramid.cpp) call these for every pixel; fixed-point and NEON loops call them
-// for their tails, so the paths cannot drift apart.
+// Per-element kernels of the float reference's depth preprocessing and depth pyramid
+// (preprocess.cpp, pyramid.cpp call them for every pixel). The fixed engine applies the same
+// rules to integers (pipeline/fixed/preprocess_u16_shared.hpp), checked against these.
 //
 // Conventions: float depth is in metres, and a sample is valid when it is > 0 (0 = no
 // measurement; NaN and negatives count as invalid too). Windows are clipped to the image: pixels

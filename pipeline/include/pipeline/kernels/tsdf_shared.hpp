@@ -1,5 +1,7 @@
 #pragma once
-// Per-voxel TSDF update and per-ray raycast helpers, shared by every loop over the volume.
+// The float reference's per-voxel TSDF update (integrate.cpp) and the raycast's field gradient
+// (raycast.cpp), in metres and float on the volume's int16 voxels (Voxel). The fixed engine's
+// tsdf_integrate_q15 keeps tsdf_update_at's rule in Q15 (pipeline/fixed/integrate_q15.hpp).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>

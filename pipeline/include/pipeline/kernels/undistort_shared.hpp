@@ -2,7 +2,8 @@
 // Per-element kernels of lens undistortion. The map is built once, at init, from the lens model
 // (distorted_source_pixel); each frame then copies one source pixel per output pixel
 // (undistort_at). Depth is never interpolated: a blend of two surfaces across an edge would be
-// a point on neither, so the nearest source pixel is taken.
+// a point on neither, so the nearest source pixel is taken. undistort_at is the per-pixel step of
+// undistort_depth (preprocess.cpp) and the tail of undistort_depth_u16's NEON body.
 #include <cmath>
 #include <cstdint>
 
