@@ -10,6 +10,8 @@
 // nearest, ties AWAY FROM ZERO. It is symmetric, so (-a) * b == -(a * b) and Fixed(-v) == -Fixed(v)
 // whenever neither saturates.
 // Saturation: out-of-range results clamp to min() / max(); float NaN converts to 0.
+// The pipeline's q15 kernels keep raw int16 instead: they round half up, as the SIMD instructions
+// they run on do (vqrdmulh, SRSRA, pmulhrsw), where these types round symmetrically.
 #include <compare>
 #include <concepts>
 #include <cstdint>
