@@ -92,6 +92,9 @@ endif()
 # ARCHITECTURE.md's layer rules, checked on the sources themselves.
 add_test(NAME Layers.IncludeRulesHold COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.py)
 set_tests_properties(Layers.IncludeRulesHold PROPERTIES LABELS unit)
+# .clang-format, checked on every source of ours.
+add_test(NAME Style.SourcesAreClangFormatted COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_format.py)
+set_tests_properties(Style.SourcesAreClangFormatted PROPERTIES LABELS unit)
 
 # The docs against the tree: links, and the key and state tables against the TOML files and code.
 add_test(NAME Docs.LinksAndTablesHold COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_docs.py)

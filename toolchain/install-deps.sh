@@ -16,8 +16,8 @@ packages=(
   util-linux iproute2
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
-  # fuzzing and sanitizers (clang's libFuzzer and runtimes)
-  clang libclang-rt-14-dev
+  # fuzzing and sanitizers (clang's libFuzzer and runtimes); the source format check
+  clang libclang-rt-14-dev clang-format
   # aarch64 cross build and running its tests
   crossbuild-essential-arm64 qemu-user mmdebstrap
 )

@@ -56,8 +56,8 @@ std::string cannot_write_prefix(const char* what, const std::string& path, const
   return std::string("cannot write ") + what + " " + escape_text(path) + via + ": ";
 }
 
-bool write_file_atomic(const std::string& path, const char* what,
-                       const std::function<bool(std::FILE*)>& writer, std::string& error) {
+bool write_file_atomic(const std::string& path, const char* what, const std::function<bool(std::FILE*)>& writer,
+                       std::string& error) {
   const std::string target = output_target(path);
   auto fail = [&](int err) {
     error = cannot_write_prefix(what, path, target) + std::strerror(err);

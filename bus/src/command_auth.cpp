@@ -109,8 +109,8 @@ Status load_command_key(const std::string& path, CommandKey& out) {
   CommandKey key;
   std::size_t key_size = 0;
   const char* hex_end = nullptr;
-  const bool hex = one_line && sodium_hex2bin(key.bytes.data(), key.bytes.size(), text, kHexDigits, nullptr,
-                                              &key_size, &hex_end) == 0;
+  const bool hex = one_line && sodium_hex2bin(key.bytes.data(), key.bytes.size(), text, kHexDigits, nullptr, &key_size,
+                                              &hex_end) == 0;
   sodium_memzero(text, sizeof text);
   if (!hex || key_size != key.bytes.size() || hex_end != text + kHexDigits) {
     sodium_memzero(key.bytes.data(), key.bytes.size());

@@ -16,15 +16,14 @@ namespace {
 Status check_encodable(const scanforge::mesh_chunk_t& m) {
   if (m.size < 0 || static_cast<std::size_t>(m.size) != m.data.size()) {
     return {StatusCode::invalid_argument, std::string(kMeshChannel) + ": chunk size " + std::to_string(m.size) +
-                                                   " but " + std::to_string(m.data.size()) + " bytes of data"};
+                                              " but " + std::to_string(m.data.size()) + " bytes of data"};
   }
   return Status::ok();
 }
 Status check_encodable(const scanforge::command_t& m) {
   if (m.mac_size < 0 || static_cast<std::size_t>(m.mac_size) != m.mac.size()) {
-    return {StatusCode::invalid_argument, std::string(kCommandChannel) + ": mac_size " +
-                                                   std::to_string(m.mac_size) + " but " + std::to_string(m.mac.size()) +
-                                                   " bytes of mac"};
+    return {StatusCode::invalid_argument, std::string(kCommandChannel) + ": mac_size " + std::to_string(m.mac_size) +
+                                              " but " + std::to_string(m.mac.size()) + " bytes of mac"};
   }
   return Status::ok();
 }

@@ -5,9 +5,9 @@
 
 #include <algorithm>
 
-#include "file_name.hpp"
-#include "bus/messages.hpp"
 #include "base/quote.hpp"
+#include "bus/messages.hpp"
+#include "file_name.hpp"
 
 namespace sf::bus {
 namespace {
@@ -28,9 +28,8 @@ Status compress(const std::vector<std::uint8_t>& file, int level, std::vector<st
 
 }  // namespace
 
-Status make_mesh_chunks(const std::vector<std::uint8_t>& file, std::int64_t mesh_id,
-                             const std::string& file_name, std::int64_t utime, const ChunkingOptions& options,
-                             std::vector<scanforge::mesh_chunk_t>& out) {
+Status make_mesh_chunks(const std::vector<std::uint8_t>& file, std::int64_t mesh_id, const std::string& file_name,
+                        std::int64_t utime, const ChunkingOptions& options, std::vector<scanforge::mesh_chunk_t>& out) {
   using scanforge::mesh_chunk_t;
   if (const char* problem = file_name_problem(file_name)) {
     return invalid("file name '" + escape_text(file_name) + "' " + problem);

@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <utility>
 
+#include "base/quote.hpp"
 #include "bus/mesh_chunks.hpp"
 #include "bus/messages.hpp"
-#include "base/quote.hpp"
 
 namespace sf::bus {
 namespace {
@@ -56,11 +56,13 @@ MeshReassembler::MeshReassembler(std::int64_t max_mesh_bytes)
 
 MeshReassembler::Added MeshReassembler::add(const mesh_chunk_t& chunk, std::string* error) {
   const std::string name = mesh_name(chunk.mesh_id);
-  if (chunk.size < 0 || chunk.size > mesh_chunk_t::MAX_DATA || static_cast<std::size_t>(chunk.size) != chunk.data.size()) {
+  if (chunk.size < 0 || chunk.size > mesh_chunk_t::MAX_DATA ||
+      static_cast<std::size_t>(chunk.size) != chunk.data.size()) {
     return reject(error, name + ": chunk size " + std::to_string(chunk.size) + " does not match its data");
   }
   if (chunk.index < 0 || chunk.index >= chunk.count) {
-    return reject(error, name + ": index " + std::to_string(chunk.index) + " is not below count " + std::to_string(chunk.count));
+    return reject(
+        error, name + ": index " + std::to_string(chunk.index) + " is not below count " + std::to_string(chunk.count));
   }
   ++added_;
   for (const Identity& done : completed_) {
@@ -87,7 +89,8 @@ MeshReassembler::Added MeshReassembler::add(const mesh_chunk_t& chunk, std::stri
     if (mesh.crc32[index] == chunk.crc32) return Added::duplicate;
     return reject(error, name + ": chunk " + std::to_string(chunk.index) + " differs from the one received before");
   }
-  if (chunk.size == 0 && mesh.max_payload > 0) return reject(error, name + ": chunk " + std::to_string(chunk.index) + " is empty");
+  if (chunk.size == 0 && mesh.max_payload > 0)
+    return reject(error, name + ": chunk " + std::to_string(chunk.index) + " is empty");
   if (mesh.received_bytes + chunk.size > mesh.max_payload) {
     return reject(error, name + ": chunks hold more than the " + std::to_string(mesh.max_payload) + " bytes it may");
   }
@@ -148,10 +151,12 @@ MeshReassembler::Added MeshReassembler::complete(std::size_t partial_index, std:
     const unsigned long long content = ZSTD_getFrameContentSize(payload.data(), payload.size());
     if (content == ZSTD_CONTENTSIZE_UNKNOWN || content == ZSTD_CONTENTSIZE_ERROR ||
         content != static_cast<unsigned long long>(id.total_bytes)) {
-      return reject(error, name + ": the zstd frame does not say it holds " + std::to_string(id.total_bytes) + " bytes");
+      return reject(error,
+                    name + ": the zstd frame does not say it holds " + std::to_string(id.total_bytes) + " bytes");
     }
     const std::size_t frame = ZSTD_findFrameCompressedSize(payload.data(), payload.size());
-    if (ZSTD_isError(frame) || frame != payload.size()) return reject(error, name + ": the chunks are not one zstd frame");
+    if (ZSTD_isError(frame) || frame != payload.size())
+      return reject(error, name + ": the chunks are not one zstd frame");
     file.bytes.resize(static_cast<std::size_t>(id.total_bytes));
     const std::size_t got = ZSTD_decompress(file.bytes.data(), file.bytes.size(), payload.data(), payload.size());
     if (ZSTD_isError(got)) return reject(error, name + ": zstd: " + ZSTD_getErrorName(got));

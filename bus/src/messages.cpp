@@ -8,11 +8,11 @@
 #include <string>
 #include <utility>
 
-#include "file_name.hpp"
-#include "wire_reader.hpp"
-#include "bus/command_auth.hpp"
 #include "base/quote.hpp"
 #include "bus/appliance_state.hpp"
+#include "bus/command_auth.hpp"
+#include "file_name.hpp"
+#include "wire_reader.hpp"
 
 namespace sf::bus {
 namespace {
@@ -43,7 +43,8 @@ Status generated_decode(const WireReader& wire, const void* data, std::size_t si
 }
 
 Status check_status_values(const WireReader& wire, const scanforge::status_t& m) {
-  if (!in_range(m.state, 0, kApplianceStateCount - 1)) return wire.fail(out_of_range("state", m.state, 0, kApplianceStateCount - 1));
+  if (!in_range(m.state, 0, kApplianceStateCount - 1))
+    return wire.fail(out_of_range("state", m.state, 0, kApplianceStateCount - 1));
   if (!in_range(m.tracking, 0, 2)) return wire.fail(out_of_range("tracking", m.tracking, 0, 2));
   if (!in_range(m.deadline_level, 0, 3)) return wire.fail(out_of_range("deadline_level", m.deadline_level, 0, 3));
   if (!in_range(m.export_pending, 0, 1)) return wire.fail(out_of_range("export_pending", m.export_pending, 0, 1));
@@ -126,7 +127,8 @@ Status decode_mesh_chunk(const void* data, std::size_t size, scanforge::mesh_chu
   if (Status s = generated_decode(wire, data, size, chunk); !s) return s;
   if (const char* problem = file_name_problem(chunk.file_name)) return wire.fail("file_name " + std::string(problem));
   if (chunk.count < 1) return wire.fail("count " + std::to_string(chunk.count) + " is not at least 1");
-  if (!in_range(chunk.index, 0, chunk.count - 1)) return wire.fail(out_of_range("index", chunk.index, 0, chunk.count - 1));
+  if (!in_range(chunk.index, 0, chunk.count - 1))
+    return wire.fail(out_of_range("index", chunk.index, 0, chunk.count - 1));
   if (chunk.total_bytes < 0) return wire.fail("total_bytes " + std::to_string(chunk.total_bytes) + " is negative");
   if (chunk.compression != mesh_chunk_t::NONE && chunk.compression != mesh_chunk_t::ZSTD) {
     return wire.fail("compression " + std::to_string(chunk.compression) + " is neither NONE (0) nor ZSTD (1)");
@@ -160,10 +162,12 @@ Status decode_command(const void* data, std::size_t size, scanforge::command_t& 
     if (is_control_byte(c)) return wire.fail("sender has a control character");
   }
   if (!in_range(command.command, command_t::START, command_t::RESEND)) {
-    return wire.fail("command " + std::to_string(command.command) + " is not START (1), STOP (2), EXPORT (3) or RESEND (4)");
+    return wire.fail("command " + std::to_string(command.command) +
+                     " is not START (1), STOP (2), EXPORT (3) or RESEND (4)");
   }
   if (command.command == command_t::RESEND) {
-    if (command.first_chunk < 0) return wire.fail("RESEND first_chunk " + std::to_string(command.first_chunk) + " is negative");
+    if (command.first_chunk < 0)
+      return wire.fail("RESEND first_chunk " + std::to_string(command.first_chunk) + " is negative");
     if (command.last_chunk < command.first_chunk) {
       return wire.fail("RESEND last_chunk " + std::to_string(command.last_chunk) + " is before first_chunk " +
                        std::to_string(command.first_chunk));

@@ -20,8 +20,8 @@ void CaptureThread::join() {
 
 void CaptureThread::run(hal::DepthSensor& sensor, FrameRing& ring, CaptureOptions options) {
   using Clock = std::chrono::steady_clock;
-  const auto period = options.pace_hz > 0 ? std::chrono::duration<double>(1.0 / options.pace_hz)
-                                          : std::chrono::duration<double>(0);
+  const auto period =
+      options.pace_hz > 0 ? std::chrono::duration<double>(1.0 / options.pace_hz) : std::chrono::duration<double>(0);
   const auto t0 = Clock::now();
   const auto now_ms = [] {
     return std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now().time_since_epoch()).count();
@@ -31,7 +31,8 @@ void CaptureThread::run(hal::DepthSensor& sensor, FrameRing& ring, CaptureOption
   Status final_status(StatusCode::end_of_stream, "end of stream");
   while (options.max_frames == 0 || read < options.max_frames) {
     if (options.pace_hz > 0)
-      std::this_thread::sleep_until(t0 + std::chrono::duration_cast<Clock::duration>(period * static_cast<double>(read)));
+      std::this_thread::sleep_until(t0 +
+                                    std::chrono::duration_cast<Clock::duration>(period * static_cast<double>(read)));
     hal::DepthFrame* slot = ring.begin_write();
     if (!slot) {  // the pipeline has stopped
       final_status = Status::ok();
@@ -45,12 +46,12 @@ void CaptureThread::run(hal::DepthSensor& sensor, FrameRing& ring, CaptureOption
       status = options.read_timeout_ms > 0 ? sensor.read_for(*slot, options.read_timeout_ms) : sensor.read(*slot);
       allocated = scope.count();
     }
-    const bool wait_out = options.read_timeout_ms > 0 && (status.code() == StatusCode::timeout ||
-                                                          status.code() == StatusCode::disconnected);
+    const bool wait_out = options.read_timeout_ms > 0 &&
+                          (status.code() == StatusCode::timeout || status.code() == StatusCode::disconnected);
     if (wait_out) {
       ring.abort_write();
       if (options.wedge && status.code() == StatusCode::timeout) {
-        Status verdict = options.wedge->poll(now_ms());  // may reset the device
+        Status verdict = options.wedge->poll(now_ms());          // may reset the device
         if (!verdict && options.wedge->watchdog().given_up()) {  // resets did not help
           final_status = std::move(verdict);
           break;

@@ -13,8 +13,8 @@
 
 #include <toml++/toml.h>
 
-#include "config_toml.hpp"
 #include "base/quote.hpp"
+#include "config_toml.hpp"
 
 namespace sf::fw {
 namespace {
@@ -56,26 +56,42 @@ RefusedByte first_refused_byte(std::string_view text) {
     }
     switch (state) {
       case State::normal:
-        if (c == '#') state = State::comment;
-        else if (rest.starts_with("\"\"\"")) { state = State::multi_basic; i += 2; }
-        else if (rest.starts_with("'''")) { state = State::multi_literal; i += 2; }
-        else if (c == '"') state = State::basic;
-        else if (c == '\'') state = State::literal;
+        if (c == '#')
+          state = State::comment;
+        else if (rest.starts_with("\"\"\"")) {
+          state = State::multi_basic;
+          i += 2;
+        } else if (rest.starts_with("'''")) {
+          state = State::multi_literal;
+          i += 2;
+        } else if (c == '"')
+          state = State::basic;
+        else if (c == '\'')
+          state = State::literal;
         break;
       case State::comment: break;
       case State::basic:
-        if (c == '\\') escaped = true;
-        else if (c == '"') state = State::normal;
+        if (c == '\\')
+          escaped = true;
+        else if (c == '"')
+          state = State::normal;
         break;
       case State::literal:
         if (c == '\'') state = State::normal;
         break;
       case State::multi_basic:
-        if (c == '\\') escaped = true;
-        else if (rest.starts_with("\"\"\"")) { state = State::normal; i += 2; }
+        if (c == '\\')
+          escaped = true;
+        else if (rest.starts_with("\"\"\"")) {
+          state = State::normal;
+          i += 2;
+        }
         break;
       case State::multi_literal:
-        if (rest.starts_with("'''")) { state = State::normal; i += 2; }
+        if (rest.starts_with("'''")) {
+          state = State::normal;
+          i += 2;
+        }
         break;
     }
   }
@@ -85,7 +101,7 @@ RefusedByte first_refused_byte(std::string_view text) {
 const char* const kSections[] = {"pipeline", "compute", "preprocess", "icp", "volume", "raycast"};
 
 constexpr std::pair<const char*, pipe::KernelEngine> kEngines[] = {{"fixed", pipe::KernelEngine::fixed},
-                                                                    {"float-ref", pipe::KernelEngine::float_ref}};
+                                                                   {"float-ref", pipe::KernelEngine::float_ref}};
 
 void read_all(const toml::table& root, const std::string& source, pipe::PipelineConfig& c, std::string& error) {
   {
@@ -171,8 +187,8 @@ bool check_consistency(const pipe::PipelineConfig& c, const std::string& source,
   const float voxel = (c.volume.size_m.cwiseQuotient(c.volume.resolution.cast<float>())).maxCoeff();
   if (c.volume.truncation_m < voxel) {
     std::ostringstream text;
-    text << source << ": volume.truncation_m = " << c.volume.truncation_m << " is smaller than one voxel ("
-         << voxel << " m)";
+    text << source << ": volume.truncation_m = " << c.volume.truncation_m << " is smaller than one voxel (" << voxel
+         << " m)";
     error = text.str();
     return false;
   }
@@ -230,8 +246,8 @@ bool parse_toml(const std::string& toml_text, const std::string& file_name, toml
   try {
     root = toml::parse(toml_text, file_name);  // Debian's toml++ is built with exceptions
   } catch (const toml::parse_error& e) {
-    error = source_name + ":" + std::to_string(e.source().begin.line) + ":" +
-            std::to_string(e.source().begin.column) + ": " + printable(e.description());
+    error = source_name + ":" + std::to_string(e.source().begin.line) + ":" + std::to_string(e.source().begin.column) +
+            ": " + printable(e.description());
     return false;
   }
   return true;

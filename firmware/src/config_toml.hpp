@@ -154,7 +154,8 @@ class TableReader {
         parsed.push_back(value);
       }
       if (!found) {
-        error_ = source_ + ": " + section_ + "." + std::string(key) + " has \"" + printable(*word) + "\", not " + allowed;
+        error_ =
+            source_ + ": " + section_ + "." + std::string(key) + " has \"" + printable(*word) + "\", not " + allowed;
         return;
       }
     }

@@ -6,9 +6,9 @@
 #include <vector>
 
 #include "base/quote.hpp"
-#include "hal/sensor_errors.hpp"
 #include "firmware/backends.hpp"
 #include "hal/gpio_chip.hpp"
+#include "hal/sensor_errors.hpp"
 #include "hal/usb_device.hpp"
 
 namespace sf::fw {
@@ -73,8 +73,7 @@ void list_gpio_chips(std::span<const hal::GpioChipInfo> chips, std::ostream& out
   }
   out << "GPIO chips (buttons, LEDs):\n";
   for (const auto& chip : chips)
-    out << "  " << escape_text(chip.name) << "  " << escape_text(chip.label) << ", " << chip.lines
-        << " lines\n";
+    out << "  " << escape_text(chip.name) << "  " << escape_text(chip.label) << ", " << chip.lines << " lines\n";
 }
 
 int run_devices() {
@@ -85,7 +84,7 @@ int run_devices() {
   list_usb_cameras(cameras, std::cout);
   std::vector<hal::GpioChipInfo> chips;
   if (const Status s = backends::list_gpio_chips(chips); !s)
-    std::cerr << "scanforge: " << escape_text(s.message()) << "\n";
+    std::cerr << "scanforge: gpiod: " << escape_text(s.message()) << "\n";
   else
     list_gpio_chips(chips, std::cout);
   return code;

@@ -21,7 +21,8 @@ void FrameRing::init(std::size_t capacity, const hal::DepthMode& mode, Policy po
 
 std::size_t FrameRing::memory_bytes() const {
   std::size_t bytes = 0;
-  for (const auto& slot : slots_) bytes += slot.depth_mm.size() * sizeof(std::uint16_t) + slot.color.size() * sizeof(pipe::Rgb8);
+  for (const auto& slot : slots_)
+    bytes += slot.depth_mm.size() * sizeof(std::uint16_t) + slot.color.size() * sizeof(pipe::Rgb8);
   return bytes;
 }
 

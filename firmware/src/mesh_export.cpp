@@ -17,7 +17,6 @@
 namespace sf::fw {
 namespace {
 
-
 constexpr const char* kFormatHint = "; use .ply, .stl or .obj";
 
 Status write_failure(StatusCode code, const std::string& name, const std::string& cause) {
@@ -38,18 +37,16 @@ void put_vec3_le(unsigned char* p, const Eigen::Vector3f& v) {
 }
 
 // Each writer returns false on the first failed write, with errno saying why.
-bool put(std::FILE* file, const void* data, std::size_t size) {
-  return std::fwrite(data, 1, size, file) == size;
-}
+bool put(std::FILE* file, const void* data, std::size_t size) { return std::fwrite(data, 1, size, file) == size; }
 bool put(std::FILE* file, const std::string& text) { return put(file, text.data(), text.size()); }
 
 bool write_ply(const pipe::Mesh& mesh, std::FILE* file) {
-  const std::string header = "ply\nformat binary_little_endian 1.0\nelement vertex " +
-                             std::to_string(mesh.vertices.size()) +
-                             "\nproperty float x\nproperty float y\nproperty float z\n"
-                             "property float nx\nproperty float ny\nproperty float nz\n"
-                             "element face " + std::to_string(mesh.triangles.size()) +
-                             "\nproperty list uchar uint vertex_indices\nend_header\n";
+  const std::string header =
+      "ply\nformat binary_little_endian 1.0\nelement vertex " + std::to_string(mesh.vertices.size()) +
+      "\nproperty float x\nproperty float y\nproperty float z\n"
+      "property float nx\nproperty float ny\nproperty float nz\n"
+      "element face " +
+      std::to_string(mesh.triangles.size()) + "\nproperty list uchar uint vertex_indices\nend_header\n";
   if (!put(file, header)) return false;
   std::array<unsigned char, 24> vertex;
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
@@ -187,8 +184,8 @@ Status check_mesh(const pipe::Mesh& mesh, const std::string& name) {
   constexpr std::size_t kMaxCount = std::numeric_limits<std::uint32_t>::max();
   if (mesh.normals.size() != mesh.vertices.size())
     return write_failure(StatusCode::invalid_argument, name,
-                "the mesh has " + std::to_string(mesh.vertices.size()) + " vertices but " +
-                    std::to_string(mesh.normals.size()) + " normals");
+                         "the mesh has " + std::to_string(mesh.vertices.size()) + " vertices but " +
+                             std::to_string(mesh.normals.size()) + " normals");
   if (mesh.vertices.size() > kMaxCount || mesh.triangles.size() > kMaxCount)
     return write_failure(StatusCode::invalid_argument, name, "the mesh has more than 2^32-1 vertices or triangles");
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
@@ -198,13 +195,12 @@ Status check_mesh(const pipe::Mesh& mesh, const std::string& name) {
     for (const std::uint32_t index : mesh.triangles[i])
       if (index >= mesh.vertices.size())
         return write_failure(StatusCode::invalid_argument, name,
-                    "triangle " + std::to_string(i) + " refers to vertex " + std::to_string(index) +
-                        " but the mesh has " + std::to_string(mesh.vertices.size()) + " vertices");
+                             "triangle " + std::to_string(i) + " refers to vertex " + std::to_string(index) +
+                                 " but the mesh has " + std::to_string(mesh.vertices.size()) + " vertices");
   return Status::ok();
 }
 
-Status write_mesh(const pipe::Mesh& mesh, MeshFormat format, std::FILE* file,
-                       const std::string& name) {
+Status write_mesh(const pipe::Mesh& mesh, MeshFormat format, std::FILE* file, const std::string& name) {
   if (Status checked = check_mesh(mesh, name); !checked) return checked;
   errno = 0;
   if (write_body(mesh, format, file) && std::fflush(file) == 0) return Status::ok();
@@ -218,7 +214,8 @@ Status write_mesh(const pipe::Mesh& mesh, const std::string& path) {
   // Reject a bad mesh before touching the disk.
   if (Status checked = check_mesh(mesh, path); !checked) return checked;
   std::string error;
-  if (!write_file_atomic(path, "mesh", [&](std::FILE* file) { return write_body(mesh, format, file); }, error))
+  if (!write_file_atomic(
+          path, "mesh", [&](std::FILE* file) { return write_body(mesh, format, file); }, error))
     return {StatusCode::io_error, error};
   return Status::ok();
 }

@@ -10,10 +10,10 @@
 #include <string_view>
 #include <system_error>
 
+#include "base/quote.hpp"
 #include "firmware/backends.hpp"
 #include "firmware/fail.hpp"
 #include "firmware/sources.hpp"
-#include "base/quote.hpp"
 #include "hal/replay/folder_recorder.hpp"
 
 namespace sf::fw {
@@ -42,7 +42,9 @@ std::string partial_path(const std::string& path) {
 std::string temporary_path(const std::string& path) {
   const fs::path p(path);
   fs::path out = p;
-  out.replace_filename("." + p.stem().string() + ".recording-" + std::to_string(::getpid()) + p.extension().string());
+  std::string name = ".";  // appended: GCC 12 warns falsely (-Wrestrict) on "." + string
+  name += p.stem().string() + ".recording-" + std::to_string(::getpid()) + p.extension().string();
+  out.replace_filename(name);
   return out.string();
 }
 
@@ -72,22 +74,23 @@ bool check_output(const std::string& path, const std::string& format, std::strin
 
 }  // namespace
 
-
 std::string default_record_format(const std::string& uri) { return is_openni2_uri(uri) ? "oni" : "folder"; }
 
 // ---- The format dispatch: one line per --format. ------------------------------------------
 Status make_recorder(const std::string& format, std::unique_ptr<hal::FrameRecorder>& out) {
   out.reset();
+  Status made = Status::ok();
   if (format == "oni") {
-    return backends::make_oni_recorder(out);
+    made = backends::make_oni_recorder(out);
   } else if (format == "folder") {
     out = std::make_unique<hal::replay::FolderFrameRecorder>();
   } else if (format == "fakenect") {
-    return backends::make_fakenect_recorder(out);
+    made = backends::make_fakenect_recorder(out);
   } else {
     return {StatusCode::invalid_argument,
             "record --format " + quote_text(format) + ": unknown format (use oni, fakenect or folder)"};
   }
+  if (!made) return {made.code(), "record --format " + format + ": " + made.message()};
   return Status::ok();
 }
 // ---------------------------------------------------------------------------------------------

@@ -4,8 +4,8 @@
 #include <charconv>
 #include <cmath>
 
-#include <nlohmann/json.hpp>
 #include <sys/resource.h>
+#include <nlohmann/json.hpp>
 
 namespace sf::fw {
 namespace {
@@ -38,8 +38,7 @@ TimingSummary summarise(std::vector<double> samples_ms) {
 }
 
 void RunRecorder::reserve(std::size_t frames) {
-  for (auto* series : {&total_ms_, &preprocess_ms_, &track_ms_, &integrate_ms_, &raycast_ms_})
-    series->reserve(frames);
+  for (auto* series : {&total_ms_, &preprocess_ms_, &track_ms_, &integrate_ms_, &raycast_ms_}) series->reserve(frames);
 }
 
 void RunRecorder::record(const pipe::FrameResult& frame) {
@@ -65,7 +64,9 @@ std::string run_report_json(const RunRecorder& recorder, const pipe::Pipeline& p
   using nlohmann::json;
   const auto& volume = pipeline.volume();
   const auto& K = pipeline.compute_intrinsics();
-  const auto summary = [](const TimingSummary& t) { return json{{"median", t.median}, {"p99", t.p99}, {"max", t.max}}; };
+  const auto summary = [](const TimingSummary& t) {
+    return json{{"median", t.median}, {"p99", t.p99}, {"max", t.max}};
+  };
   json report;
   report["frames"] = recorder.frames();
   report["tracked"] = recorder.tracked();
@@ -73,16 +74,16 @@ std::string run_report_json(const RunRecorder& recorder, const pipe::Pipeline& p
   report["dropped"] = recorder.dropped();
   report["compute_width"] = K.width;
   report["compute_height"] = K.height;
-  report["volume"] = {
-      {"resolution", {volume.resolution().x(), volume.resolution().y(), volume.resolution().z()}},
-      {"size_m",
-       {as_decimal(volume.config().size_m.x()), as_decimal(volume.config().size_m.y()),
-        as_decimal(volume.config().size_m.z())}},
-      {"bytes", volume.bytes()},
-      {"truncation_m", as_decimal(volume.truncation())}};
+  report["volume"] = {{"resolution", {volume.resolution().x(), volume.resolution().y(), volume.resolution().z()}},
+                      {"size_m",
+                       {as_decimal(volume.config().size_m.x()), as_decimal(volume.config().size_m.y()),
+                        as_decimal(volume.config().size_m.z())}},
+                      {"bytes", volume.bytes()},
+                      {"truncation_m", as_decimal(volume.truncation())}};
   report["frame_ms"] = summary(recorder.frame_ms());
   json stages;
-  for (const char* stage : {"preprocess", "track", "integrate", "raycast"}) stages[stage] = summary(recorder.stage_ms(stage));
+  for (const char* stage : {"preprocess", "track", "integrate", "raycast"})
+    stages[stage] = summary(recorder.stage_ms(stage));
   report["stage_ms"] = stages;
   report["allocations_after_init"] = facts.allocations_after_init;
   report["peak_rss_mib"] = facts.peak_rss_mib;

@@ -18,6 +18,7 @@
 #include "base/allocation_counter.hpp"
 #include "base/atomic_file.hpp"
 #include "base/env.hpp"
+#include "base/quote.hpp"
 #include "firmware/capture.hpp"
 #include "firmware/cli_args.hpp"
 #include "firmware/config.hpp"
@@ -27,7 +28,6 @@
 #include "firmware/progress.hpp"
 #include "firmware/run_report.hpp"
 #include "firmware/sources.hpp"
-#include "base/quote.hpp"
 #include "pipeline/pipeline.hpp"
 
 namespace sf::fw {
@@ -48,17 +48,20 @@ Status written(bool ok, const std::string& error) { return ok ? Status::ok() : S
 
 Status write_trajectory(const std::string& path, const std::vector<TrajectoryLine>& lines) {
   std::string error;
-  const bool ok = write_file_atomic(path, "trajectory", [&](std::FILE* file) {
-    if (std::fprintf(file, "# timestamp tx ty tz qx qy qz qw (camera-to-world, metres)\n") < 0) return false;
-    for (const auto& line : lines) {
-      const Eigen::Vector3d t = line.T_world_from_cam.translation();
-      const Eigen::Quaterniond q(line.T_world_from_cam.linear());
-      if (std::fprintf(file, "%.6f %.6f %.6f %.6f %.7f %.7f %.7f %.7f\n", line.timestamp_s, t.x(), t.y(), t.z(), q.x(),
-                       q.y(), q.z(), q.w()) < 0)
-        return false;
-    }
-    return true;
-  }, error);
+  const bool ok = write_file_atomic(
+      path, "trajectory",
+      [&](std::FILE* file) {
+        if (std::fprintf(file, "# timestamp tx ty tz qx qy qz qw (camera-to-world, metres)\n") < 0) return false;
+        for (const auto& line : lines) {
+          const Eigen::Vector3d t = line.T_world_from_cam.translation();
+          const Eigen::Quaterniond q(line.T_world_from_cam.linear());
+          if (std::fprintf(file, "%.6f %.6f %.6f %.6f %.7f %.7f %.7f %.7f\n", line.timestamp_s, t.x(), t.y(), t.z(),
+                           q.x(), q.y(), q.z(), q.w()) < 0)
+            return false;
+        }
+        return true;
+      },
+      error);
   return written(ok, error);
 }
 
@@ -70,7 +73,8 @@ Status check_output_path(const std::string& path, const char* what) {
   std::error_code ec;
   const auto status = std::filesystem::status(target, ec);
   if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
-    return {StatusCode::io_error, cannot + (std::filesystem::is_directory(status) ? "it is a directory" : "not a regular file")};
+    return {StatusCode::io_error,
+            cannot + (std::filesystem::is_directory(status) ? "it is a directory" : "not a regular file")};
   const std::filesystem::path parent = std::filesystem::path(target).parent_path();
   const std::string dir = parent.empty() ? "." : parent.string();
   if (access(dir.c_str(), W_OK) != 0) return {StatusCode::io_error, cannot + std::strerror(errno)};
@@ -91,7 +95,6 @@ std::string absolute(const std::string& path) {
   const auto p = std::filesystem::absolute(path, ec);
   return ec ? path : p.string();
 }
-
 
 // The run's inputs and outputs are usable: config, mesh format and every output path, checked
 // before any frame is scanned.
@@ -138,13 +141,14 @@ void print_banner(const std::string& uri, const pipe::Intrinsics& K, const pipe:
   const auto& volume = pipeline.volume();
   const Eigen::Vector3i& cells = volume.resolution();
   const Eigen::Vector3f& size = volume.config().size_m;
-  std::printf("scanforge: %s %dx%d -> compute %dx%d, volume %dx%dx%d over %.2fx%.2fx%.2f m, kernels %s, "
-              "%.1f MiB fixed at start-up (pipeline %.1f, capture ring %zu slots %.1f)\n",
-              escape_text(uri).c_str(), K.width, K.height, config.compute_width, config.compute_height, cells.x(),
-              cells.y(), cells.z(), size.x(), size.y(), size.z(), pipeline.kernels_name(),
-              static_cast<double>(pipeline.memory_bytes() + ring.memory_bytes()) / (1024.0 * 1024.0),
-              static_cast<double>(pipeline.memory_bytes()) / (1024.0 * 1024.0), ring.capacity(),
-              static_cast<double>(ring.memory_bytes()) / (1024.0 * 1024.0));
+  std::printf(
+      "scanforge: %s %dx%d -> compute %dx%d, volume %dx%dx%d over %.2fx%.2fx%.2f m, kernels %s, "
+      "%.1f MiB fixed at start-up (pipeline %.1f, capture ring %zu slots %.1f)\n",
+      escape_text(uri).c_str(), K.width, K.height, config.compute_width, config.compute_height, cells.x(), cells.y(),
+      cells.z(), size.x(), size.y(), size.z(), pipeline.kernels_name(),
+      static_cast<double>(pipeline.memory_bytes() + ring.memory_bytes()) / (1024.0 * 1024.0),
+      static_cast<double>(pipeline.memory_bytes()) / (1024.0 * 1024.0), ring.capacity(),
+      static_cast<double>(ring.memory_bytes()) / (1024.0 * 1024.0));
   std::fflush(stdout);
 }
 
@@ -168,10 +172,11 @@ void trace_frame(const pipe::Pipeline& pipeline, const pipe::PipelineConfig& con
                model_valid, result.track.iterations, result.times.total_ms);
   if (pipeline.deadline().level() != last_level) {
     last_level = pipeline.deadline().level();
-    std::fprintf(stderr, "deadline: level %d (%s): predicted %.1f ms a frame at full rate, budget %.1f ms, "
-                 "%llu frames dropped so far\n", last_level, pipe::DeadlinePolicy::describe(last_level),
-                 pipeline.deadline().predicted_ms(0), static_cast<double>(config.deadline.budget_ms),
-                 static_cast<unsigned long long>(dropped));
+    std::fprintf(stderr,
+                 "deadline: level %d (%s): predicted %.1f ms a frame at full rate, budget %.1f ms, "
+                 "%llu frames dropped so far\n",
+                 last_level, pipe::DeadlinePolicy::describe(last_level), pipeline.deadline().predicted_ms(0),
+                 static_cast<double>(config.deadline.budget_ms), static_cast<unsigned long long>(dropped));
   }
 }
 
@@ -267,9 +272,9 @@ int write_outputs(const ScanOptions& options, const std::string& uri, const pipe
     const std::string json = run_report_json(scanned.recorder, pipeline, facts);
     const std::string path = target(options.stats_path);
     std::string error;
-    const bool ok = write_file_atomic(path, "run report", [&json](std::FILE* f) {
-      return std::fwrite(json.data(), 1, json.size(), f) == json.size();
-    }, error);
+    const bool ok = write_file_atomic(
+        path, "run report",
+        [&json](std::FILE* f) { return std::fwrite(json.data(), 1, json.size(), f) == json.size(); }, error);
     report(written(ok, error), "run report", path, "");
   }
   return exit_code;

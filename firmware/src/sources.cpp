@@ -103,8 +103,8 @@ constexpr SourceScheme kSchemes[] = {
      &open_replay<hal::replay::TumDepthSensor>, nullptr, false, nullptr},
     {"folder", "folder:DIR", "a 7-Scenes folder: frame-XXXXXX.depth.png in millimetres", nullptr,
      &open_replay<hal::replay::FolderDepthSensor>, nullptr, false, nullptr},
-    {"oni", "oni:FILE", "an OpenNI2 recording (.oni)", nullptr, &open_backend<backends::make_openni2_sensor>,
-     nullptr, false, nullptr},
+    {"oni", "oni:FILE", "an OpenNI2 recording (.oni)", nullptr, &open_backend<backends::make_openni2_sensor>, nullptr,
+     false, nullptr},
     {"openni2", "openni2[:URI]", "a PrimeSense, Xtion or Carmine camera through OpenNI2", &always,
      &open_backend<backends::make_openni2_sensor>, &enumerate_backend<backends::make_openni2_sensor>, true,
      &usb_of_known_camera},
@@ -115,8 +115,8 @@ constexpr SourceScheme kSchemes[] = {
      &usb_of_known_camera},
     {"auto", "auto", "the first camera any hardware scheme finds", nullptr, &open_first_device, nullptr, false,
      nullptr},
-    {"flaky", "flaky:OPTIONS@URI", "URI behind a simulated cable that unplugs on command (tests)", nullptr,
-     &open_flaky, nullptr, false, nullptr},
+    {"flaky", "flaky:OPTIONS@URI", "URI behind a simulated cable that unplugs on command (tests)", nullptr, &open_flaky,
+     nullptr, false, nullptr},
 };
 
 std::string scheme_list() {
@@ -128,7 +128,8 @@ std::string scheme_list() {
 // "auto": the first device any hardware scheme finds, in the table's order; with none, one line
 // naming every scheme tried.
 Status open_first_device(const std::string& uri, const SourceOptions& options, std::unique_ptr<hal::DepthSensor>& out) {
-  if (has_argument(uri)) return {StatusCode::invalid_argument, "source " + quote_text(uri) + ": auto takes no argument"};
+  if (has_argument(uri))
+    return {StatusCode::invalid_argument, "source " + quote_text(uri) + ": auto takes no argument"};
   std::vector<std::string_view> tried;
   for (const SourceScheme& scheme : kSchemes) {
     if (!scheme.hardware) continue;
@@ -185,7 +186,8 @@ std::unique_ptr<hal::DepthSensor> make_reconnecting(std::unique_ptr<hal::DepthSe
 
 Status open_source(const std::string& uri, const SourceOptions& options, std::unique_ptr<hal::DepthSensor>& out) {
   if (options.raw_per_metre < 0.0)
-    return {StatusCode::invalid_argument, "--depth-scale must be positive, not " + std::to_string(options.raw_per_metre)};
+    return {StatusCode::invalid_argument,
+            "--depth-scale must be positive, not " + std::to_string(options.raw_per_metre)};
   const SourceScheme* scheme = find_scheme(uri);
   if (!scheme)
     return {StatusCode::invalid_argument, "source " + quote_text(uri) + ": unknown scheme (use " + scheme_list() + ")"};
@@ -220,7 +222,8 @@ bool is_live_source(const std::string& uri) {
 
 Status usb_device_for_source(const std::string& uri, hal::usb::UsbDeviceInfo& out) {
   const SourceScheme* scheme = find_scheme(uri);
-  if (!scheme || !scheme->usb_device) return {StatusCode::not_found, "source " + quote_text(uri) + " has no USB device"};
+  if (!scheme || !scheme->usb_device)
+    return {StatusCode::not_found, "source " + quote_text(uri) + " has no USB device"};
   return scheme->usb_device(uri, out);
 }
 

@@ -186,9 +186,7 @@ Status ReconnectingSensor::read_until(DepthFrame& slot, std::int64_t deadline_ms
       return s;
     }
     switch (s.code()) {
-      case StatusCode::disconnected:
-        lost(s, clock_.now_ms());
-        continue;
+      case StatusCode::disconnected: lost(s, clock_.now_ms()); continue;
       case StatusCode::corrupt_data:
         ++corrupt_dropped_;  // dropped, never passed on; the next frame may be fine
         if (++corrupt_in_a_row >= kMaxCorruptInARow)
@@ -196,8 +194,7 @@ Status ReconnectingSensor::read_until(DepthFrame& slot, std::int64_t deadline_ms
                                                 " corrupt frames in a row (last: " + s.message() + ")"};
         if (timed && clock_.now_ms() >= deadline_ms) return {StatusCode::timeout, "no frame"};
         continue;
-      default:
-        return s;
+      default: return s;
     }
   }
 }

@@ -82,7 +82,8 @@ Status usb_device_for_video_node(const std::string& dev_path, UsbDeviceInfo& out
     unsigned vid = 0, pid = 0, bus = 0, address = 0;
     if (!read_hex("idVendor", vid) || !read_hex("idProduct", pid) || !read_dec("busnum", bus) ||
         !read_dec("devnum", address) || vid > 0xffff || pid > 0xffff || bus > 255 || address > 255)
-      return {StatusCode::corrupt_data, escape_text(dev_path) + ": unreadable USB attributes in " + escape_text(dir.string())};
+      return {StatusCode::corrupt_data,
+              escape_text(dev_path) + ": unreadable USB attributes in " + escape_text(dir.string())};
     out.vendor_id = static_cast<std::uint16_t>(vid);
     out.product_id = static_cast<std::uint16_t>(pid);
     out.bus = static_cast<std::uint8_t>(bus);
@@ -114,7 +115,8 @@ void WedgeWatchdog::frame_arrived(std::int64_t now_ms) {
 
 std::int64_t WedgeWatchdog::backoff_ms(int reset_number) const {
   if (reset_number <= 0) return 0;
-  const double wait = static_cast<double>(policy_.first_backoff_ms) * std::pow(policy_.backoff_factor, reset_number - 1);
+  const double wait =
+      static_cast<double>(policy_.first_backoff_ms) * std::pow(policy_.backoff_factor, reset_number - 1);
   return wait >= static_cast<double>(policy_.max_backoff_ms) ? policy_.max_backoff_ms : static_cast<std::int64_t>(wait);
 }
 
@@ -141,10 +143,9 @@ Status WedgeRecovery::poll(std::int64_t now_ms) {
     case WedgeWatchdog::Action::reset: return resetter_.reset(device_);
     case WedgeWatchdog::Action::give_up: break;
   }
-  return {StatusCode::io_error, describe(device_) + ": no frames for " +
-                                    std::to_string(watchdog_.policy().wedged_after_ms) + " ms after " +
-                                    std::to_string(watchdog_.resets()) +
-                                    " USB resets; giving up (unplug it and plug it back)"};
+  return {StatusCode::io_error,
+          describe(device_) + ": no frames for " + std::to_string(watchdog_.policy().wedged_after_ms) + " ms after " +
+              std::to_string(watchdog_.resets()) + " USB resets; giving up (unplug it and plug it back)"};
 }
 
 }  // namespace sf::hal::usb

@@ -45,7 +45,8 @@ int DeadlinePolicy::planned_iterations(int level) const {
 double DeadlinePolicy::predicted_ms(int level) const {
   const auto known = [](double v) { return v < 0 ? 0.0 : v; };
   int iterations = planned_iterations(level);
-  for (std::size_t i = 0; i + 1 < icp_.iterations_coarse_to_fine.size(); ++i) iterations += icp_.iterations_coarse_to_fine[i];
+  for (std::size_t i = 0; i + 1 < icp_.iterations_coarse_to_fine.size(); ++i)
+    iterations += icp_.iterations_coarse_to_fine[i];
   const double raycast_share = level >= 1 ? 0.5 : 1.0;
   const double integrate_share = level >= 3 ? 0.5 : 1.0;
   return known(preprocess_ms_) + known(per_iteration_ms_) * iterations + known(integrate_ms_) * integrate_share +

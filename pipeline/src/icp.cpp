@@ -53,8 +53,7 @@ NormalEquations accumulate(const SurfaceMaps& live, const SurfaceMaps& model, co
 }  // namespace
 
 TrackResult track(const MapPyramid& frame, const MapPyramid& model, const Intrinsics& K,
-                  const Pose& T_volume_from_model_cam, const Pose& T_volume_from_cam_guess,
-                  const IcpConfig& config) {
+                  const Pose& T_volume_from_model_cam, const Pose& T_volume_from_cam_guess, const IcpConfig& config) {
   IcpThresholds th;
   th.max_distance_sq = config.distance_threshold_m * config.distance_threshold_m;
   th.min_normal_cos = static_cast<float>(std::cos(config.angle_threshold_deg * kPi / 180.0));
@@ -99,7 +98,8 @@ TrackResult track(const MapPyramid& frame, const MapPyramid& model, const Intrin
   // (not how far ICP moved from the guess, which a velocity guess would make meaningless).
   const Pose motion = T_volume_from_model_cam.inverse() * T;
   const double rotation_deg = Eigen::AngleAxisd(motion.linear()).angle() * 180.0 / kPi;
-  if (static_cast<float>(last.inliers) < config.min_inlier_fraction * static_cast<float>(last.valid) || last.inliers < 6) {
+  if (static_cast<float>(last.inliers) < config.min_inlier_fraction * static_cast<float>(last.valid) ||
+      last.inliers < 6) {
     result.reason = "too few inliers";
   } else if (result.residual_rms_m > config.max_residual_m) {
     result.reason = "residual too large";

@@ -4,8 +4,7 @@
 
 namespace sf::pipe {
 
-void integrate(TsdfVolume& volume, ImageView<const float> depth_m, const Intrinsics& K,
-               const Pose& T_volume_from_cam) {
+void integrate(TsdfVolume& volume, ImageView<const float> depth_m, const Intrinsics& K, const Pose& T_volume_from_cam) {
   const Pose T_cam_from_volume = T_volume_from_cam.inverse();
   const Eigen::Matrix3f R = T_cam_from_volume.linear().cast<float>();
   const Eigen::Vector3f t = T_cam_from_volume.translation().cast<float>();

@@ -17,8 +17,7 @@
 namespace sf::pipe::mc {
 
 // Corner offsets (x, y, z) and edge ends, in the tables' numbering.
-constexpr int kCorner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
-                               {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+constexpr int kCorner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
 constexpr int kEdgeEnds[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
                                   {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
 
@@ -59,10 +58,10 @@ struct EdgeSlot {
   int dx, dy, dz;  // lower end of the edge, from the cube's corner 0
   int axis;        // 0 x, 1 y, 2 z
 };
-constexpr EdgeSlot kEdgeSlot[12] = {
-    {kXLow, 0, 0, 0, 0},  {kYLow, 1, 0, 0, 1},  {kXLow, 0, 1, 0, 0},  {kYLow, 0, 0, 0, 1},
-    {kXHigh, 0, 0, 1, 0}, {kYHigh, 1, 0, 1, 1}, {kXHigh, 0, 1, 1, 0}, {kYHigh, 0, 0, 1, 1},
-    {kZMid, 0, 0, 0, 2},  {kZMid, 1, 0, 0, 2},  {kZMid, 1, 1, 0, 2},  {kZMid, 0, 1, 0, 2}};
+constexpr EdgeSlot kEdgeSlot[12] = {{kXLow, 0, 0, 0, 0},  {kYLow, 1, 0, 0, 1},  {kXLow, 0, 1, 0, 0},
+                                    {kYLow, 0, 0, 0, 1},  {kXHigh, 0, 0, 1, 0}, {kYHigh, 1, 0, 1, 1},
+                                    {kXHigh, 0, 1, 1, 0}, {kYHigh, 0, 0, 1, 1}, {kZMid, 0, 0, 0, 2},
+                                    {kZMid, 1, 0, 0, 2},  {kZMid, 1, 1, 0, 2},  {kZMid, 0, 1, 0, 2}};
 
 constexpr bool edge_slots_match_edges() {
   for (int e = 0; e < 12; ++e) {
@@ -211,8 +210,8 @@ class Extractor {
   void emit_cube(int x, int y, int z, unsigned cube) {
     const std::int8_t* row = mc::kTriangleTable[cube];
     for (int n = 0; row[n] >= 0; n += 3)
-      out_.triangles.push_back({edge_vertex(x, y, z, row[n]), edge_vertex(x, y, z, row[n + 1]),
-                                edge_vertex(x, y, z, row[n + 2])});
+      out_.triangles.push_back(
+          {edge_vertex(x, y, z, row[n]), edge_vertex(x, y, z, row[n + 1]), edge_vertex(x, y, z, row[n + 2])});
   }
 
   std::uint32_t edge_vertex(int x, int y, int z, int edge) {

@@ -20,6 +20,8 @@
 
 namespace sf::pipe::mc {
 
+// The tables keep their rows of 8 and 16 entries.
+// clang-format off
 inline constexpr std::uint16_t kEdgeTable[256] = {
     0x000, 0x109, 0x203, 0x30a, 0x406, 0x50f, 0x605, 0x70c,
     0x80c, 0x905, 0xa0f, 0xb06, 0xc0a, 0xd03, 0xe09, 0xf00,
@@ -313,5 +315,6 @@ inline constexpr std::int8_t kTriangleTable[256][16] = {
     {0, 8, 3, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1},
     {-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1},
 };
+// clang-format on
 
 }  // namespace sf::pipe::mc

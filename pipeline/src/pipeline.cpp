@@ -22,9 +22,8 @@ struct Nudge {
   double yaw_deg, pitch_deg, x_m, y_m;
 };
 constexpr Nudge kRecoveryNudges[] = {
-    {0, 0, 0, 0},     {6, 0, 0, 0},     {-6, 0, 0, 0},    {0, 6, 0, 0},    {0, -6, 0, 0},
-    {0, 0, 0.04, 0},  {0, 0, -0.04, 0}, {0, 0, 0, 0.04},  {0, 0, 0, -0.04}, {12, 0, 0, 0},
-    {-12, 0, 0, 0},   {0, 12, 0, 0},    {0, -12, 0, 0},
+    {0, 0, 0, 0},    {6, 0, 0, 0},     {-6, 0, 0, 0}, {0, 6, 0, 0},   {0, -6, 0, 0}, {0, 0, 0.04, 0}, {0, 0, -0.04, 0},
+    {0, 0, 0, 0.04}, {0, 0, 0, -0.04}, {12, 0, 0, 0}, {-12, 0, 0, 0}, {0, 12, 0, 0}, {0, -12, 0, 0},
 };
 constexpr int kRecoveryNudgeCount = static_cast<int>(sizeof kRecoveryNudges / sizeof kRecoveryNudges[0]);
 // While lost, the motion ICP may accept grows with the frames lost (the camera kept moving),
@@ -41,7 +40,6 @@ Pose recovery_guess(const Pose& last_good, const Nudge& n) {
   return last_good * nudge;
 }
 
-
 }  // namespace
 
 bool Pipeline::init(const PipelineConfig& config, const Intrinsics& input, std::string* error) {
@@ -53,8 +51,12 @@ bool Pipeline::init(const PipelineConfig& config, const Intrinsics& input, std::
   // Block averaging by integer factors, each axis on its own; pixel centres stay aligned.
   const float sx = static_cast<float>(config.compute_width) / static_cast<float>(input.width);
   const float sy = static_cast<float>(config.compute_height) / static_cast<float>(input.height);
-  K_compute_ = {input.fx * sx, input.fy * sy, input.cx * sx + 0.5f * (sx - 1.0f), input.cy * sy + 0.5f * (sy - 1.0f),
-                config.compute_width, config.compute_height};
+  K_compute_ = {input.fx * sx,
+                input.fy * sy,
+                input.cx * sx + 0.5f * (sx - 1.0f),
+                input.cy * sy + 0.5f * (sy - 1.0f),
+                config.compute_width,
+                config.compute_height};
   volume_.init(config.volume);
   if (!init_engine(input, error)) return false;
   live_.init(config.compute_width, config.compute_height);
@@ -180,8 +182,8 @@ void Pipeline::record_times(const FramePlan& plan, bool first, const StageClock&
       ms_between(clock.tracked, clock.integrated) + (result.integrated ? test_delays_.integrate_ms : 0.0);
   result.times.raycast_ms =
       ms_between(clock.integrated, clock.raycast) + (result.raycast ? test_delays_.raycast_ms : 0.0);
-  result.times.total_ms = result.times.preprocess_ms + result.times.track_ms + result.times.integrate_ms +
-                          result.times.raycast_ms;
+  result.times.total_ms =
+      result.times.preprocess_ms + result.times.track_ms + result.times.integrate_ms + result.times.raycast_ms;
 
   FrameCost cost;
   cost.preprocess_ms = result.times.preprocess_ms;

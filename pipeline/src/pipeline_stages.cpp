@@ -22,7 +22,8 @@ bool Pipeline::init_engine(const Intrinsics& input, std::string* error) {
   if (!preprocessor_u16_.init(config_.preprocess, input.width, input.height, w, h, error) ||
       !preprocessor_u16_.set_lens(input, error) || !depth_pyramid_u16_.init(w, h, error))
     return false;
-  for (int level = 0; level < MapPyramid::kLevels; ++level) vertex_luts_[level].init(level_intrinsics(K_compute_, level));
+  for (int level = 0; level < MapPyramid::kLevels; ++level)
+    vertex_luts_[level].init(level_intrinsics(K_compute_, level));
   icp_fast_.init(w, h);
   bricks_.init(volume_);  // sized from the volume, which init() has made
   return true;
@@ -34,7 +35,8 @@ bool Pipeline::preprocess_stage(DepthView depth_mm) {
     (void)build_pyramid(preprocessor_.filtered_m().view(), config_.preprocess.bilateral_sigma_depth_m, depth_pyramid_);
     for (int level = 0; level < MapPyramid::kLevels; ++level) {
       SurfaceMaps& maps = live_.levels[level];
-      compute_vertex_map(depth_pyramid_.levels[level].view(), level_intrinsics(K_compute_, level), maps.vertices.view());
+      compute_vertex_map(depth_pyramid_.levels[level].view(), level_intrinsics(K_compute_, level),
+                         maps.vertices.view());
       compute_normal_map(maps.vertices.view(), maps.normals.view());
     }
     return true;
@@ -85,7 +87,8 @@ void Pipeline::raycast_stage() {
     return;
   }
   raycast(volume_, K_compute_, T_volume_from_cam_, near_m, far_m, config_.raycast, model_.levels[0]);
-  for (int level = 1; level < MapPyramid::kLevels; ++level) downsample_maps(model_.levels[level - 1], model_.levels[level]);
+  for (int level = 1; level < MapPyramid::kLevels; ++level)
+    downsample_maps(model_.levels[level - 1], model_.levels[level]);
 }
 
 }  // namespace sf::pipe

@@ -35,8 +35,7 @@ void copy_image(ImageView<const float> in, ImageView<float> out) {
 }  // namespace
 
 CropParams crop_params(const PreprocessConfig& config) {
-  return {config.min_depth_m, config.max_depth_m, config.roi_left, config.roi_top, config.roi_right,
-          config.roi_bottom};
+  return {config.min_depth_m, config.max_depth_m, config.roi_left, config.roi_top, config.roi_right, config.roi_bottom};
 }
 
 BilateralParams bilateral_params(const PreprocessConfig& config) {
@@ -48,15 +47,13 @@ bool check_preprocess_config(const PreprocessConfig& c, int input_width, int inp
   if (input_width <= 0 || input_height <= 0)
     return fail(error, "preprocess: input size %gx%g must be positive", input_width, input_height);
   if (compute_width <= 0 || compute_height <= 0)
-    return fail(error, "compute.width x compute.height %gx%g must be positive", compute_width,
-                compute_height);
+    return fail(error, "compute.width x compute.height %gx%g must be positive", compute_width, compute_height);
   if (input_width % compute_width != 0)
-    return fail(error, "compute.width %g does not divide the input width %g (need an integer factor)",
-                compute_width, input_width);
+    return fail(error, "compute.width %g does not divide the input width %g (need an integer factor)", compute_width,
+                input_width);
   if (input_height % compute_height != 0)
-    return fail(error,
-                "compute.height %g does not divide the input height %g (need an integer factor)",
-                compute_height, input_height);
+    return fail(error, "compute.height %g does not divide the input height %g (need an integer factor)", compute_height,
+                input_height);
   if (!(c.min_depth_m >= 0.0f) || !std::isfinite(c.min_depth_m))
     return fail(error, "preprocess.min_depth_m %g must be >= 0", c.min_depth_m);
   if (!(c.max_depth_m > c.min_depth_m) || !std::isfinite(c.max_depth_m))
@@ -73,8 +70,7 @@ bool check_preprocess_config(const PreprocessConfig& c, int input_width, int inp
   if (c.morph_close_radius < 0)
     return fail(error, "preprocess.morph_close_radius %g must be >= 0", c.morph_close_radius);
   if (c.erode_radius < 0) return fail(error, "preprocess.erode_radius %g must be >= 0", c.erode_radius);
-  if (c.bilateral_radius < 0)
-    return fail(error, "preprocess.bilateral_radius %g must be >= 0", c.bilateral_radius);
+  if (c.bilateral_radius < 0) return fail(error, "preprocess.bilateral_radius %g must be >= 0", c.bilateral_radius);
   if (!(c.bilateral_sigma_space_px > 0.0f) || !std::isfinite(c.bilateral_sigma_space_px))
     return fail(error, "preprocess.bilateral_sigma_space_px %g must be > 0", c.bilateral_sigma_space_px);
   if (!(c.bilateral_sigma_depth_m > 0.0f) || !std::isfinite(c.bilateral_sigma_depth_m))
@@ -115,8 +111,7 @@ bool undistort_depth(DepthView in_mm, ImageView<const SourcePixel> map, ImageVie
 
 bool morph_close(ImageView<const float> in_m, int radius, ImageView<std::uint8_t> mask_scratch,
                  ImageView<float> out_m) {
-  if (!usable(in_m) || !usable(out_m) || !same_size(in_m, out_m) || in_m.data == out_m.data || radius < 0)
-    return false;
+  if (!usable(in_m) || !usable(out_m) || !same_size(in_m, out_m) || in_m.data == out_m.data || radius < 0) return false;
   if (radius == 0) {
     copy_image(in_m, out_m);
     return true;
@@ -132,16 +127,15 @@ bool morph_close(ImageView<const float> in_m, int radius, ImageView<std::uint8_t
 }
 
 bool erode_invalid(ImageView<const float> in_m, int radius, ImageView<float> out_m) {
-  if (!usable(in_m) || !usable(out_m) || !same_size(in_m, out_m) || in_m.data == out_m.data || radius < 0)
-    return false;
+  if (!usable(in_m) || !usable(out_m) || !same_size(in_m, out_m) || in_m.data == out_m.data || radius < 0) return false;
   for (int y = 0; y < out_m.height; ++y)
     for (int x = 0; x < out_m.width; ++x) out_m.at(x, y) = erode_at(in_m, x, y, radius);
   return true;
 }
 
 bool bilateral_filter(ImageView<const float> in_m, const BilateralParams& params, ImageView<float> out_m) {
-  if (!usable(in_m) || !usable(out_m) || !same_size(in_m, out_m) || in_m.data == out_m.data ||
-      params.radius < 0 || !(params.sigma_space_px > 0.0f) || !(params.sigma_depth_m > 0.0f))
+  if (!usable(in_m) || !usable(out_m) || !same_size(in_m, out_m) || in_m.data == out_m.data || params.radius < 0 ||
+      !(params.sigma_space_px > 0.0f) || !(params.sigma_depth_m > 0.0f))
     return false;
   for (int y = 0; y < out_m.height; ++y)
     for (int x = 0; x < out_m.width; ++x) out_m.at(x, y) = bilateral_at(in_m, x, y, params);
@@ -151,8 +145,7 @@ bool bilateral_filter(ImageView<const float> in_m, const BilateralParams& params
 bool Preprocessor::init(const PreprocessConfig& config, int input_width, int input_height, int compute_width,
                         int compute_height, std::string* error) {
   ready_ = false;
-  if (!check_preprocess_config(config, input_width, input_height, compute_width, compute_height, error))
-    return false;
+  if (!check_preprocess_config(config, input_width, input_height, compute_width, compute_height, error)) return false;
   config_ = config;
   crop_ = crop_params(config);
   bilateral_ = bilateral_params(config);

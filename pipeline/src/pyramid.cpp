@@ -15,9 +15,9 @@ bool DepthPyramid::init(int width, int height, std::string* error) {
   const int min_size = 1 << (kLevels - 1);
   if (width < min_size || height < min_size) {
     if (error != nullptr)
-      *error = "pyramid: level 0 size " + std::to_string(width) + "x" + std::to_string(height) +
-               " is too small for " + std::to_string(kLevels) + " levels (need at least " +
-               std::to_string(min_size) + "x" + std::to_string(min_size) + ")";
+      *error = "pyramid: level 0 size " + std::to_string(width) + "x" + std::to_string(height) + " is too small for " +
+               std::to_string(kLevels) + " levels (need at least " + std::to_string(min_size) + "x" +
+               std::to_string(min_size) + ")";
     for (auto& level : levels) level.allocate(0, 0);
     return false;
   }

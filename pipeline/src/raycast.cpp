@@ -10,8 +10,8 @@ namespace sf::pipe {
 namespace {
 
 // Clips [t_min, t_max] of origin + t * dir to the volume's box; false if the ray misses it.
-bool clip_to_box(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, const Eigen::Vector3f& box,
-                 float& t_min, float& t_max) {
+bool clip_to_box(const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, const Eigen::Vector3f& box, float& t_min,
+                 float& t_max) {
   for (int axis = 0; axis < 3; ++axis) {
     if (std::abs(dir[axis]) < 1e-9f) {
       if (origin[axis] < 0.0f || origin[axis] > box[axis]) return false;
@@ -59,8 +59,8 @@ bool march(const TsdfVolume& volume, const Eigen::Vector3f& origin, const Eigen:
 
 }  // namespace
 
-void raycast(const TsdfVolume& volume, const Intrinsics& K, const Pose& T_volume_from_cam, float near_m,
-             float far_m, const RaycastConfig& config, SurfaceMaps& out) {
+void raycast(const TsdfVolume& volume, const Intrinsics& K, const Pose& T_volume_from_cam, float near_m, float far_m,
+             const RaycastConfig& config, SurfaceMaps& out) {
   const Eigen::Matrix3f R = T_volume_from_cam.linear().cast<float>();
   const Eigen::Vector3f origin = T_volume_from_cam.translation().cast<float>();
   const Eigen::Vector3f& box = volume.config().size_m;

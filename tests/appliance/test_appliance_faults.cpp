@@ -16,17 +16,17 @@
 
 #include <gtest/gtest.h>
 
+#include "bus/command_auth.hpp"
 #include "firmware/appliance_harness.hpp"
 #include "firmware/private_mounts.hpp"
-#include "bus/command_auth.hpp"
 
 namespace sf::fw::app {
 namespace {
 
 namespace fs = std::filesystem;
 using sf::testing::ApplianceHarness;
-using sf::testing::clip_config;
 using sf::testing::Checks;
+using sf::testing::clip_config;
 using sf::testing::expect_clean;
 using sf::testing::in_private_mounts;
 
@@ -81,7 +81,7 @@ std::string export_fails_then_retry_succeeds(const fs::path& exports, const std:
   c.check(written == 2, "expected 2 files after the retry, found " + std::to_string(written));
   c.check(h.files().size() == 2, "the retried files were not sent over LCM");
   const auto states = h.states();
-  const std::vector<State> expected{State::boot,      State::idle,  State::scanning, State::finalizing,
+  const std::vector<State> expected{State::boot,      State::idle,  State::scanning,  State::finalizing,
                                     State::exporting, State::error, State::exporting, State::idle};
   c.check(states == expected, "unexpected state sequence");
   return c.failures;

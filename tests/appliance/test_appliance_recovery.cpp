@@ -6,9 +6,9 @@
 #include <chrono>
 #include <filesystem>
 #include <set>
+#include <string>
 #include <thread>
 #include <utility>
-#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -28,7 +28,9 @@ class ApplianceRecovery : public ::testing::Test {
   void SetUp() override { dir_ = sf::testing::fresh_test_dir("scanforge-recovery-"); }
   void TearDown() override { fs::remove_all(dir_); }
   // The clip appears at dir_/clip, as a camera that is plugged in.
-  void plug_in_sensor() { fs::create_directory_symlink(std::string(SF_SOURCE_DIR) + "/data/tum_fr1_rpy_clip", dir_ / "clip"); }
+  void plug_in_sensor() {
+    fs::create_directory_symlink(std::string(SF_SOURCE_DIR) + "/data/tum_fr1_rpy_clip", dir_ / "clip");
+  }
   ApplianceConfig config_without_sensor() {
     ApplianceConfig config = clip_config((dir_ / "scans").string());
     config.sensor.uri = "tum:" + (dir_ / "clip").string();
@@ -71,8 +73,8 @@ TEST_F(ApplianceRecovery, BootWithoutSensorWaitsInErrorAndRetriesUntilItOpens) {
   h.press(hal::Button::start_stop);
   EXPECT_EQ(h.join(), 0);
   EXPECT_EQ(h.last_status().scans_exported, 1);
-  EXPECT_EQ(h.states(), (std::vector<State>{State::boot, State::error, State::idle, State::scanning,
-                                            State::finalizing, State::exporting, State::idle}));
+  EXPECT_EQ(h.states(), (std::vector<State>{State::boot, State::error, State::idle, State::scanning, State::finalizing,
+                                            State::exporting, State::idle}));
   EXPECT_TRUE(error_led_was_lit(h.leds())) << "the ERROR LED was never lit";
   EXPECT_EQ(h.leds().state(hal::Led::error).mode, hal::LedMode::off);
 }

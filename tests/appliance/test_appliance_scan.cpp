@@ -38,10 +38,9 @@ std::vector<fs::path> files_in(const fs::path& dir) {
 class ApplianceScan : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("scanforge-appliance-" + std::string(::testing::UnitTest::GetInstance()
-                                                                                  ->current_test_info()
-                                                                                  ->name()) +
-                                        "-" + std::to_string(::getpid()));
+    dir_ = fs::temp_directory_path() /
+           ("scanforge-appliance-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
+            "-" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }

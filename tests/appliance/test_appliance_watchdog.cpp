@@ -14,8 +14,8 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <utility>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -37,13 +37,14 @@ class ApplianceWatchdog : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("scanforge-watchdog-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
-            "-" + std::to_string(::getpid()));
+           ("scanforge-watchdog-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "-" +
+            std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     std::ofstream(dir_ / "buttons.txt") << "# no presses: the appliance idles until SIGTERM\n";
     std::ofstream(dir_ / "run.toml") << "[sensor]\nuri = \"synthetic:tabletop?frames=100000\"\n"
-                                     << "[buttons]\nbackend = \"script\"\nscript = \"" << (dir_ / "buttons.txt").string()
+                                     << "[buttons]\nbackend = \"script\"\nscript = \""
+                                     << (dir_ / "buttons.txt").string()
                                      << "\"\n[leds]\nbackend = \"sim\"\n[export]\ndir = \"" << (dir_ / "scans").string()
                                      << "\"\n[lcm]\nurl = \"memq://\"\n";
   }
@@ -144,8 +145,8 @@ std::pair<double, std::size_t> longest_gap(const std::vector<double>& times) {
 
 TEST_F(ApplianceWatchdog, ReadyStatusAndRegularPings) {
   int exit_code = -1;
-  const auto got = run([](const std::vector<Notification>& so_far) { return pings(so_far).size() >= 15; }, 20.0, {},
-                       exit_code);
+  const auto got =
+      run([](const std::vector<Notification>& so_far) { return pings(so_far).size() >= 15; }, 20.0, {}, exit_code);
   EXPECT_EQ(exit_code, 0) << output();
   double ready_at = -1;
   bool idle = false;

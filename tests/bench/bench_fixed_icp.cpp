@@ -65,7 +65,8 @@ void make_case(hal::DepthSensor& sensor, const std::string& uri, TrackCase& c) {
   volume.init(c.config.volume);
   volume.reset();
   pipe::Pose T_volume_from_first = pipe::Pose::Identity();
-  T_volume_from_first.translation() = c.config.volume.first_camera_at.cwiseProduct(c.config.volume.size_m).cast<double>();
+  T_volume_from_first.translation() =
+      c.config.volume.first_camera_at.cwiseProduct(c.config.volume.size_m).cast<double>();
   pipe::Pose T_first_from_world = pipe::Pose::Identity();
   std::vector<pipe::Pose> poses;
   hal::DepthFrame slot;
@@ -96,8 +97,8 @@ void make_case(hal::DepthSensor& sensor, const std::string& uri, TrackCase& c) {
     (void)pipe::build_pyramid(pre.filtered_m().view(), c.config.preprocess.bilateral_sigma_depth_m, pyramid);
     for (int level = 0; level < pipe::MapPyramid::kLevels; ++level) {
       pipe::SurfaceMaps& out = c.live.levels[static_cast<std::size_t>(level)];
-      pipe::compute_vertex_map(pyramid.levels[static_cast<std::size_t>(level)].view(), pipe::level_intrinsics(c.K, level),
-                               out.vertices.view());
+      pipe::compute_vertex_map(pyramid.levels[static_cast<std::size_t>(level)].view(),
+                               pipe::level_intrinsics(c.K, level), out.vertices.view());
       pipe::compute_normal_map(out.vertices.view(), out.normals.view());
     }
   }
@@ -146,8 +147,8 @@ void report(benchmark::State& state, const TrackCase& c, const pipe::TrackResult
   state.counters["dpos_um"] =
       1e6 * (r.T_volume_from_cam.translation() - c.reference.T_volume_from_cam.translation()).norm();
   state.counters["drot_udeg"] =
-      1e6 * Eigen::AngleAxisd((r.T_volume_from_cam.inverse() * c.reference.T_volume_from_cam).linear()).angle() * 180.0 /
-      M_PI;
+      1e6 * Eigen::AngleAxisd((r.T_volume_from_cam.inverse() * c.reference.T_volume_from_cam).linear()).angle() *
+      180.0 / M_PI;
   state.SetLabel(r.state == pipe::TrackingState::ok ? "ok" : std::string("LOST: ") + r.reason);
 }
 
@@ -190,9 +191,25 @@ void BM_TrackFloatRefTumClip(benchmark::State& state) { run_reference(state, tum
 void BM_TrackFastTumClip(benchmark::State& state) { run_fast(state, tum_case()); }
 
 BENCHMARK(BM_TrackFloatRef)->Unit(benchmark::kMillisecond)->MinTime(0.3)->Repetitions(5)->ReportAggregatesOnly(true);
-BENCHMARK(BM_TrackFast)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(0.3)->Repetitions(5)->ReportAggregatesOnly(true);
-BENCHMARK(BM_TrackFloatRefTumClip)->Unit(benchmark::kMillisecond)->MinTime(0.3)->Repetitions(5)->ReportAggregatesOnly(true);
-BENCHMARK(BM_TrackFastTumClip)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(0.3)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_TrackFast)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.3)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_TrackFloatRefTumClip)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.3)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_TrackFastTumClip)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.3)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
 
 // The model's coarse levels from the raycast at 320x240: what Pipeline runs once per frame.
 // arg -1: the reference downsample_maps(); 0: downsample_maps_f32 scalar; 1: its best path.
@@ -218,7 +235,14 @@ void BM_DownsampleMaps(benchmark::State& state) {
     benchmark::ClobberMemory();
   }
 }
-BENCHMARK(BM_DownsampleMaps)->Arg(-1)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(0.3)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_DownsampleMaps)
+    ->Arg(-1)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(0.3)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
 
 }  // namespace
 }  // namespace sf::bench

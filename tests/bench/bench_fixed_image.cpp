@@ -64,8 +64,12 @@ const Frames& frames() {
     const float sx = static_cast<float>(s->config.compute_width) / static_cast<float>(s->K_input.width);
     const float sy = static_cast<float>(s->config.compute_height) / static_cast<float>(s->K_input.height);
     const pipe::Intrinsics& in = s->K_input;
-    s->K_compute = {in.fx * sx, in.fy * sy, in.cx * sx + 0.5f * (sx - 1.0f), in.cy * sy + 0.5f * (sy - 1.0f),
-                    s->config.compute_width, s->config.compute_height};
+    s->K_compute = {in.fx * sx,
+                    in.fy * sy,
+                    in.cx * sx + 0.5f * (sx - 1.0f),
+                    in.cy * sy + 0.5f * (sy - 1.0f),
+                    s->config.compute_width,
+                    s->config.compute_height};
     pipe::Preprocessor pre;
     pipe::PreprocessorU16 fixed;
     const pipe::PreprocessConfig& pc = s->config.preprocess;
@@ -133,8 +137,7 @@ struct FixedMaps {
     for (std::size_t l = 0; l < pipe::MapPyramid::kLevels; ++l) {
       pipe::compute_vertex_map_u16(std::as_const(pyramid.levels[l]).view(), pipe::kFilteredMetresPerUnit, luts[l],
                                    maps.levels[l].vertices.view(), path);
-      pipe::compute_normal_map_fast(std::as_const(maps.levels[l].vertices).view(), maps.levels[l].normals.view(),
-                                    path);
+      pipe::compute_normal_map_fast(std::as_const(maps.levels[l].vertices).view(), maps.levels[l].normals.view(), path);
     }
   }
 };
@@ -149,7 +152,8 @@ struct FloatMaps {
   void run_maps(const Frames& f) {
     for (std::size_t l = 0; l < pipe::MapPyramid::kLevels; ++l) {
       pipe::compute_vertex_map(std::as_const(pyramid.levels[l]).view(),
-                               pipe::level_intrinsics(f.K_compute, static_cast<int>(l)), maps.levels[l].vertices.view());
+                               pipe::level_intrinsics(f.K_compute, static_cast<int>(l)),
+                               maps.levels[l].vertices.view());
       pipe::compute_normal_map(std::as_const(maps.levels[l].vertices).view(), maps.levels[l].normals.view());
     }
   }

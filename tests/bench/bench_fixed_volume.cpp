@@ -220,8 +220,8 @@ void raycast_q15(benchmark::State& state, pipe::SimdPath path, bool hinted, bool
   pipe::RaycastQ15Stats stats;
   for (auto _ : state) {
     stats = pipe::raycast_q15(seq.model, seq.bricks, seq.K_compute, seq.T_volume_from_cam[kWarmupFrames - 1],
-                              seq.config.preprocess.min_depth_m, seq.config.preprocess.max_depth_m,
-                              seq.config.raycast, maps, path, hinted ? &hint : nullptr, bounded);
+                              seq.config.preprocess.min_depth_m, seq.config.preprocess.max_depth_m, seq.config.raycast,
+                              maps, path, hinted ? &hint : nullptr, bounded);
     benchmark::DoNotOptimize(maps.vertices.data());
     benchmark::ClobberMemory();
   }

@@ -42,8 +42,8 @@ namespace {
 
 constexpr const char* kSyntheticUri = "synthetic:tabletop";
 constexpr const char* kTumClipDir = "data/tum_fr1_rpy_clip";
-constexpr std::size_t kWarmupFrames = 8;   // fused into the model before any timed loop
-constexpr std::size_t kLoopFrames = 24;    // what the timed loops cycle through
+constexpr std::size_t kWarmupFrames = 8;  // fused into the model before any timed loop
+constexpr std::size_t kLoopFrames = 24;   // what the timed loops cycle through
 constexpr std::size_t kFrames = kWarmupFrames + kLoopFrames;
 
 // The i-th frame a timed loop uses: kWarmupFrames .. kFrames-1 and back again, so consecutive
@@ -64,7 +64,7 @@ struct Sequence {
   std::vector<pipe::DepthImage> depth_mm;
   std::vector<pipe::Image<float>> depth_m;     // Preprocessor::depth_m(): what integrate() takes
   std::vector<pipe::Image<float>> filtered_m;  // Preprocessor::filtered_m(): what the pyramid takes
-  std::vector<pipe::Pose> T_volume_from_cam;  // meaningful only for a source with ground truth
+  std::vector<pipe::Pose> T_volume_from_cam;   // meaningful only for a source with ground truth
 };
 
 void load_sequence(hal::DepthSensor& sensor, std::string_view uri, std::size_t frames, Sequence& seq) {

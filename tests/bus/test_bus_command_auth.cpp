@@ -12,9 +12,9 @@
 #include <gtest/gtest.h>
 
 #include "base/allocation_counter.hpp"
+#include "bus/bus_samples.hpp"
 #include "bus/command_auth.hpp"
 #include "bus/messages.hpp"
-#include "bus/bus_samples.hpp"
 
 namespace sf::bus {
 namespace {

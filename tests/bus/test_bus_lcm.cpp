@@ -5,10 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include "bus/bus_samples.hpp"
 #include "bus/channels.hpp"
 #include "bus/lcm_bus.hpp"
 #include "bus/messages.hpp"
-#include "bus/bus_samples.hpp"
 
 namespace sf::bus {
 namespace {
@@ -21,16 +21,16 @@ struct Received {
 
 // Subscribes to regex and collects copies of what arrives (LCM's buffer lives only during the call).
 Status collect(LcmBus& bus, const std::string& regex, std::vector<Received>& into) {
-  return bus.subscribe(regex, [&into](const std::string& channel, const void* data, std::size_t size, std::int64_t utime) {
-    const auto* bytes = static_cast<const std::uint8_t*>(data);
-    into.push_back({channel, test::Bytes(bytes, bytes + size), utime});
-  });
+  return bus.subscribe(regex,
+                       [&into](const std::string& channel, const void* data, std::size_t size, std::int64_t utime) {
+                         const auto* bytes = static_cast<const std::uint8_t*>(data);
+                         into.push_back({channel, test::Bytes(bytes, bytes + size), utime});
+                       });
 }
 
 // Handles until nothing more comes.
 void drain(LcmBus& bus) {
-  for (int i = 0; i < 100 && bus.handle(0).is_ok(); ++i) {
-  }
+  for (int i = 0; i < 100 && bus.handle(0).is_ok(); ++i) {}
 }
 
 TEST(BusLcm, EveryTypeGoesOutOnItsChannelAndDecodes) {

@@ -8,9 +8,9 @@
 
 #include <gtest/gtest.h>
 
+#include "bus/bus_samples.hpp"
 #include "bus/mesh_chunks.hpp"
 #include "bus/messages.hpp"
-#include "bus/bus_samples.hpp"
 
 namespace sf::bus {
 namespace {
@@ -135,7 +135,8 @@ TEST_P(BusMeshChunksBoth, TwentyPercentLossIsListedAndFilledIn) {
   EXPECT_EQ(listed, dropped);
   // 10..12 is one run (12 is a fifth chunk too).
   const auto runs = r.missing();
-  EXPECT_TRUE(std::any_of(runs.begin(), runs.end(), [](const auto& m) { return m.first_chunk == 10 && m.last_chunk == 12; }));
+  EXPECT_TRUE(
+      std::any_of(runs.begin(), runs.end(), [](const auto& m) { return m.first_chunk == 10 && m.last_chunk == 12; }));
   EXPECT_EQ(r.missing(3).size(), 3u);
 
   for (std::size_t k = 0; k < dropped.size(); ++k) {

@@ -9,8 +9,8 @@
 
 #include <gtest/gtest.h>
 
-#include "bus/messages.hpp"
 #include "bus/bus_samples.hpp"
+#include "bus/messages.hpp"
 
 namespace sf::bus {
 namespace {
@@ -90,7 +90,8 @@ TEST(BusMessages, StatusOutOfRangeValuesAreRejected) {
   expect_rejected(decode_status, with(kStatusErrorLength, -1, 2), "SCANFORGE_STATUS", "last_error_length -1");
   const Bytes longest = with(kStatusErrorLength, 200, 2);
   scanforge::status_t out{};
-  EXPECT_TRUE(decode_status(longest.data(), longest.size(), out).is_ok()) << "200 bytes of error is the most, not too many";
+  EXPECT_TRUE(decode_status(longest.data(), longest.size(), out).is_ok())
+      << "200 bytes of error is the most, not too many";
 }
 
 TEST(BusMessages, StatusNonFiniteNumbersAreRejected) {

@@ -31,8 +31,8 @@ class TempDir {
  public:
   TempDir() {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = std::filesystem::temp_directory_path() /
-            (std::string("scanforge-") + info->test_suite_name() + "-" + info->name() + "-" + std::to_string(::getpid()));
+    path_ = std::filesystem::temp_directory_path() / (std::string("scanforge-") + info->test_suite_name() + "-" +
+                                                      info->name() + "-" + std::to_string(::getpid()));
     std::filesystem::remove_all(path_);
     std::filesystem::create_directories(path_);
   }
@@ -70,8 +70,8 @@ inline int count_lines(const std::string& text) {
 // printed none.
 inline double ate_from_tool(const std::string& truth, const std::string& estimate, const TempDir& dir) {
   const std::string out = dir / "ate.txt";
-  const std::string command = "python3 " + std::string(SF_SOURCE_DIR) + "/../shared/tools/ate.py " + truth + " " +
-                              estimate + " > " + out;
+  const std::string command =
+      "python3 " + std::string(SF_SOURCE_DIR) + "/../shared/tools/ate.py " + truth + " " + estimate + " > " + out;
   EXPECT_EQ(std::system(command.c_str()), 0) << command;
   std::ifstream in(out);
   std::string key;

@@ -203,7 +203,7 @@ TEST_F(ApplianceNetwork, ReplayedAndUnsignedCommandsAreRejectedAndTheScanIsKept)
   const std::string after_unsigned = text("after_unsigned_stop.out");
   EXPECT_NE(after_unsigned.find("state idle -> scanning"), std::string::npos) << after_unsigned;
   EXPECT_EQ(after_unsigned.find("-> finalizing"), std::string::npos) << "the unsigned STOP was obeyed:\n"
-                                                                      << after_unsigned;
+                                                                     << after_unsigned;
   const std::string run_out = text("run.out");
   std::size_t scans_begun = 0;
   for (std::size_t at = run_out.find("state idle -> scanning"); at != std::string::npos;

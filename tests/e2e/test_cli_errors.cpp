@@ -62,8 +62,8 @@ TEST(CliErrors, CorruptPngNamesTheFileAndKeepsTheFramesBeforeAsPartialOutputs) {
   const fs::path bad = nth_frame(seq, 2);
   std::ofstream(bad, std::ios::binary | std::ios::trunc) << "this is not a PNG file at all";
   std::ofstream(dir / "m.ply") << "an earlier, complete scan";
-  const auto r = run_scanforge("scan --source tum:" + seq.string() + " --mesh " + (dir / "m.ply") +
-                                   " --trajectory " + (dir / "t.txt") + " --stats " + (dir / "s.json"),
+  const auto r = run_scanforge("scan --source tum:" + seq.string() + " --mesh " + (dir / "m.ply") + " --trajectory " +
+                                   (dir / "t.txt") + " --stats " + (dir / "s.json"),
                                dir);
   expect_one_line_error(r, bad.filename().string());
   // What was reconstructed before the bad frame is not lost, nor taken for a complete scan,
@@ -100,8 +100,8 @@ TEST(CliErrors, MeshThatCannotBeWrittenMakesTheTrajectoryAndReportPartial) {
   TempDir dir;
   const fs::path seq = copy_clip(dir, 3);
   // Files over 8 KiB fail with EFBIG (SIGXFSZ ignored): the mesh does, the other two fit.
-  const auto r = run_scanforge("scan --source tum:" + seq.string() + " --mesh " + (dir / "m.ply") +
-                                   " --trajectory " + (dir / "t.txt") + " --stats " + (dir / "s.json"),
+  const auto r = run_scanforge("scan --source tum:" + seq.string() + " --mesh " + (dir / "m.ply") + " --trajectory " +
+                                   (dir / "t.txt") + " --stats " + (dir / "s.json"),
                                dir, "trap '' XFSZ; ulimit -f 16; ");
   expect_one_line_error(r, "cannot write mesh " + (dir / "m.ply"));
   EXPECT_FALSE(fs::exists(dir / "m.ply"));
@@ -183,8 +183,7 @@ TEST(CliErrors, ComputeSizeThatDoesNotDivideTheInputNamesTheKeyAndTheSource) {
 TEST(CliErrors, ControlCharactersInPathsAreEscapedSoTheErrorStaysOneLine) {
   TempDir dir;
   expect_one_line_error(run_scanforge("scan --mesh '" + (dir / "no\ndir/x.ply") + "'", dir), "no\\ndir/x.ply");
-  expect_one_line_error(run_scanforge("scan --config '" + (dir / "no\nfile.toml") + "'", dir),
-                        "no\\nfile.toml");
+  expect_one_line_error(run_scanforge("scan --config '" + (dir / "no\nfile.toml") + "'", dir), "no\\nfile.toml");
   expect_one_line_error(run_scanforge("scan --source 'folder:" + (dir / "a\tb") + "'", dir), "a\\tb");
 }
 

@@ -50,10 +50,10 @@ TEST(CliFaults, AutoSourceWithNoDeviceIsOneLineNamingTheBackendsTried) {
 TEST(CliFaults, ScanOverAnUnplugKeepsTheEarlierFramesAndGoesOnAfterTheReconnect) {
   TempDir dir;
   const std::string uri = "flaky:disconnect_at=20&return_after_ms=300@synthetic:tabletop?frames=40";
-  const auto r = run_scanforge("scan --source '" + uri + "' --config " + SF_SOURCE_DIR + "/config/object.toml" +
-                                   " --trajectory " + (dir / "t.txt") + " --stats " + (dir / "s.json") + " --mesh " +
-                                   (dir / "m.ply"),
-                               dir);
+  const auto r =
+      run_scanforge("scan --source '" + uri + "' --config " + SF_SOURCE_DIR + "/config/object.toml" + " --trajectory " +
+                        (dir / "t.txt") + " --stats " + (dir / "s.json") + " --mesh " + (dir / "m.ply"),
+                    dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("disconnected (flaky: device unplugged at frame 20)"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("reconnected after "), std::string::npos) << r.err;
@@ -70,10 +70,10 @@ TEST(CliFaults, ScanOverAnUnplugKeepsTheEarlierFramesAndGoesOnAfterTheReconnect)
 TEST(CliFaults, CorruptFrameIsDroppedAndTheScanGoesOn) {
   TempDir dir;
   const std::string uri = "flaky:corrupt_at=5@synthetic:tabletop?frames=30";
-  const auto r = run_scanforge("scan --source '" + uri + "' --config " + SF_SOURCE_DIR + "/config/object.toml" +
-                                   " --trajectory " + (dir / "t.txt") + " --stats " + (dir / "s.json") + " --mesh " +
-                                   (dir / "m.ply"),
-                               dir);
+  const auto r =
+      run_scanforge("scan --source '" + uri + "' --config " + SF_SOURCE_DIR + "/config/object.toml" + " --trajectory " +
+                        (dir / "t.txt") + " --stats " + (dir / "s.json") + " --mesh " + (dir / "m.ply"),
+                    dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(count_lines(read_text(dir / "t.txt")), 1 + 29) << "frame 5 is never passed on";
   const auto report = nlohmann::json::parse(read_text(dir / "s.json"));

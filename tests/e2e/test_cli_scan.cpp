@@ -25,8 +25,8 @@ const fs::path kAteTool = fs::path(SF_SOURCE_DIR) / ".." / "shared" / "tools" / 
 void write_tum_pose(std::FILE* file, double timestamp_s, const pipe::Pose& T) {
   const Eigen::Vector3d t = T.translation();
   const Eigen::Quaterniond q(T.linear());
-  std::fprintf(file, "%.6f %.6f %.6f %.6f %.7f %.7f %.7f %.7f\n", timestamp_s, t.x(), t.y(), t.z(), q.x(), q.y(),
-               q.z(), q.w());
+  std::fprintf(file, "%.6f %.6f %.6f %.6f %.7f %.7f %.7f %.7f\n", timestamp_s, t.x(), t.y(), t.z(), q.x(), q.y(), q.z(),
+               q.w());
 }
 
 // The clip's first `frames` frames as frame-XXXXXX.depth.png (millimetres), pose.txt files and
@@ -39,8 +39,7 @@ fs::path make_folder_from_clip(const TempDir& dir, int frames) {
   EXPECT_TRUE(tum.open("tum:" + kClip.string()).is_ok());
   pipe::Intrinsics K;
   EXPECT_TRUE(tum.intrinsics(K).is_ok());
-  std::ofstream(out / "camera-intrinsics.txt")
-      << K.fx << " 0 " << K.cx << "\n0 " << K.fy << " " << K.cy << "\n0 0 1\n";
+  std::ofstream(out / "camera-intrinsics.txt") << K.fx << " 0 " << K.cx << "\n0 " << K.fy << " " << K.cy << "\n0 0 1\n";
   hal::DepthFrame slot;
   slot.allocate(tum.mode());
   EXPECT_TRUE(tum.start().is_ok());
@@ -139,13 +138,11 @@ TEST(CliScan, ScanThatReconstructsNothingFailsAndLeavesTheEarlierMeshAlone) {
     write_png16(folder / ("frame-00000" + std::to_string(i) + ".depth.png"), blank);
   }
   std::ofstream(dir / "m.ply") << "an earlier, complete scan";
-  const auto r = run_scanforge("scan --source folder:" + folder.string() + " --mesh " + (dir / "m.ply") +
-                                   " --stats " + (dir / "s.json"),
-                               dir);
+  const auto r = run_scanforge(
+      "scan --source folder:" + folder.string() + " --mesh " + (dir / "m.ply") + " --stats " + (dir / "s.json"), dir);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(count_lines(r.err), 1) << r.err;
-  EXPECT_NE(r.err.find("no surface was reconstructed from 3 frames of folder:" + folder.string()),
-            std::string::npos)
+  EXPECT_NE(r.err.find("no surface was reconstructed from 3 frames of folder:" + folder.string()), std::string::npos)
       << r.err;
   EXPECT_EQ(read_text(dir / "m.ply"), "an earlier, complete scan");
   EXPECT_FALSE(fs::exists(dir / "m.partial.ply")) << "an empty mesh is nothing to keep";

@@ -36,9 +36,10 @@ struct Scan {
 
 Scan scan_clip(const TempDir& dir, const std::string& name, const std::string& extra, const std::string& prefix = "") {
   Scan s;
-  s.result = run_scanforge("scan --source tum:" + kClip.string() + " --trajectory " + (dir / (name + ".txt")) +
-                               " --mesh " + (dir / (name + ".ply")) + " --stats " + (dir / (name + ".json")) + " " + extra,
-                           dir, prefix);
+  s.result =
+      run_scanforge("scan --source tum:" + kClip.string() + " --trajectory " + (dir / (name + ".txt")) + " --mesh " +
+                        (dir / (name + ".ply")) + " --stats " + (dir / (name + ".json")) + " " + extra,
+                    dir, prefix);
   if (s.result.exit_code != 0) return s;
   s.report = report(dir / (name + ".json"));
   s.ate = ate_from_tool((kClip / "groundtruth.txt").string(), dir / (name + ".txt"), dir);

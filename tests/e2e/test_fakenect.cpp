@@ -84,8 +84,8 @@ void record_dump(const TempDir& dir, const std::string& dump) {
 void run_child(const std::string& dump, const std::string& test, const TempDir& dir) {
   const std::string self = fs::read_symlink("/proc/self/exe").string();
   const std::string log = dir / "child.txt";
-  const std::string command = "SF_FAKENECT_CHILD=1 fakenect '" + dump + "' '" + self + "' --gtest_filter=" + test +
-                              " >'" + log + "' 2>&1";
+  const std::string command =
+      "SF_FAKENECT_CHILD=1 fakenect '" + dump + "' '" + self + "' --gtest_filter=" + test + " >'" + log + "' 2>&1";
   const int status = std::system(command.c_str());
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << read_text(log);
   EXPECT_NE(read_text(log).find("[  PASSED  ] 1 test"), std::string::npos) << read_text(log);
@@ -243,8 +243,8 @@ TEST(Fakenect, ScanOfDumpTracksWithin15PercentOfDirectAte) {
   const std::string truth = (clip() / "groundtruth.txt").string();
   const double ate_direct = ate_from_tool(truth, dir / "direct.txt", dir);
   const double ate_fake = ate_from_tool(truth, dir / "fake_matched.txt", dir);
-  std::printf("ATE RMSE direct %.4f m, through fakenect %.4f m (%+.1f%%); poses differ by at most %.4f m\n",
-              ate_direct, ate_fake, 100.0 * (ate_fake / ate_direct - 1.0), worst_m);
+  std::printf("ATE RMSE direct %.4f m, through fakenect %.4f m (%+.1f%%); poses differ by at most %.4f m\n", ate_direct,
+              ate_fake, 100.0 * (ate_fake / ate_direct - 1.0), worst_m);
   ASSERT_GT(ate_direct, 0.0);
   ASSERT_GT(ate_fake, 0.0);
   EXPECT_LE(ate_fake, 1.15 * ate_direct) << "the disparity quantisation costs at most 15%";

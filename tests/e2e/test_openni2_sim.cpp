@@ -45,9 +45,9 @@ CommandResult run_in_sim(const std::string& source, const std::string& command, 
                          const std::string& env = "") {
   const std::string out = dir / "stdout.txt";
   const std::string err = dir / "stderr.txt";
-  const std::string line = "cd " + quoted(dir.path().string()) + " && " + env + " SCANFORGE_SIM_PLUGIN=" +
-                           quoted(kPlugin.string()) + " " + quoted(kScript.string()) + " " + quoted(source) + " " +
-                           command + " >" + out + " 2>" + err;
+  const std::string line = "cd " + quoted(dir.path().string()) + " && " + env +
+                           " SCANFORGE_SIM_PLUGIN=" + quoted(kPlugin.string()) + " " + quoted(kScript.string()) + " " +
+                           quoted(source) + " " + command + " >" + out + " 2>" + err;
   const int status = std::system(line.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -67,15 +67,15 @@ void run_child(const std::string& source, const std::string& filter, const std::
   EXPECT_NE(r.out.find("PASSED"), std::string::npos) << r.out << r.err;
 }
 
-#define SKIP_UNLESS_SIM()                                              \
-  do {                                                                 \
+#define SKIP_UNLESS_SIM()                                                             \
+  do {                                                                                \
     if (const std::string why = sim_unavailable(); !why.empty()) GTEST_SKIP() << why; \
   } while (0)
 
-#define SKIP_UNLESS_CHILD()                                                                          \
-  do {                                                                                               \
-    if (std::getenv(kChildEnv) == nullptr)                                                           \
-      GTEST_SKIP() << "runs only under tools/with-openni2-sim, started by the OpenNI2Sim tests";     \
+#define SKIP_UNLESS_CHILD()                                                                      \
+  do {                                                                                           \
+    if (std::getenv(kChildEnv) == nullptr)                                                       \
+      GTEST_SKIP() << "runs only under tools/with-openni2-sim, started by the OpenNI2Sim tests"; \
   } while (0)
 
 // ---- In-process checks, under the simulator playing the shipped TUM clip. -----------------
@@ -178,8 +178,8 @@ TEST(OpenNI2SimChild, RecordsWithOpenNIRecorderAndPlaysBackTheSameFramesAndTimes
     const Status s = player.read(got);
     ASSERT_TRUE(s.is_ok()) << s.message();
     EXPECT_EQ(got.timestamp_s, sent[i].timestamp_s) << "frame " << i;  // the TUM clock, to the microsecond
-    ASSERT_TRUE(std::equal(sent[i].depth_mm.data(), sent[i].depth_mm.data() + sent[i].depth_mm.size(),
-                           got.depth_mm.data()))
+    ASSERT_TRUE(
+        std::equal(sent[i].depth_mm.data(), sent[i].depth_mm.data() + sent[i].depth_mm.size(), got.depth_mm.data()))
         << "frame " << i;
   }
   EXPECT_EQ(player.read(got).code(), StatusCode::end_of_stream);
@@ -259,7 +259,7 @@ TEST(OpenNI2SimChild, DropsAndCountsShortFrames) {
   ASSERT_TRUE(sensor.start().is_ok());
   for (int i = 0; i < 3; ++i) {
     ASSERT_TRUE(sensor.read_for(got, 2000).is_ok()) << i;
-    EXPECT_EQ(got.index, static_cast<std::uint64_t>(i));  // the reader's count: whole frames only
+    EXPECT_EQ(got.index, static_cast<std::uint64_t>(i));                    // the reader's count: whole frames only
     const hal::DepthFrame& want = source[static_cast<std::size_t>(2 * i)];  // the 1st, 3rd and 5th
     EXPECT_TRUE(std::equal(want.depth_mm.data(), want.depth_mm.data() + want.depth_mm.size(), got.depth_mm.data()))
         << "frame " << i;
@@ -300,8 +300,11 @@ TEST(OpenNI2Sim, RecordThenScanOfTheOniGivesTheSameTrajectoryAsTheSource) {
   ASSERT_EQ(rec.exit_code, 0) << rec.err;
   EXPECT_NE(rec.out.find("recorded 20 frames of openni2 to take.oni (oni)"), std::string::npos) << rec.out;
   const std::string common = std::string(" --intrinsics ") + kIntrinsics + " --config no_undistort.toml --quiet";
-  const CommandResult direct = run_scanforge("scan --source tum:" + kClip.string() + " --frames 20 --mesh direct.ply "
-                                             "--trajectory direct.txt" + common, dir);
+  const CommandResult direct = run_scanforge("scan --source tum:" + kClip.string() +
+                                                 " --frames 20 --mesh direct.ply "
+                                                 "--trajectory direct.txt" +
+                                                 common,
+                                             dir);
   ASSERT_EQ(direct.exit_code, 0) << direct.err;
   // Played through OpenNI2's file driver, under the simulator so that no real camera matters.
   const CommandResult replay =
@@ -329,10 +332,14 @@ TEST(RecordRoundTrip, FolderRecordingScansToTheSamePosesAsTheSource) {
   ASSERT_EQ(rec.exit_code, 0) << rec.err;
   EXPECT_NE(rec.out.find("recorded 20 frames"), std::string::npos) << rec.out;
   const std::string common = std::string(" --intrinsics ") + kIntrinsics + " --config no_undistort.toml --quiet";
-  const CommandResult direct = run_scanforge("scan --source tum:" + kClip.string() + " --frames 20 --mesh direct.ply "
-                                             "--trajectory direct.txt" + common, dir);
+  const CommandResult direct = run_scanforge("scan --source tum:" + kClip.string() +
+                                                 " --frames 20 --mesh direct.ply "
+                                                 "--trajectory direct.txt" +
+                                                 common,
+                                             dir);
   ASSERT_EQ(direct.exit_code, 0) << direct.err;
-  const CommandResult folder = run_scanforge("scan --source folder:take --mesh folder.ply --trajectory folder.txt" + common, dir);
+  const CommandResult folder =
+      run_scanforge("scan --source folder:take --mesh folder.ply --trajectory folder.txt" + common, dir);
   ASSERT_EQ(folder.exit_code, 0) << folder.err;
   const std::vector<std::string> want = poses_of(read_text(dir / "direct.txt"));
   EXPECT_EQ(want.size(), 20u);
@@ -354,7 +361,8 @@ TEST(OpenNI2Sim, ScriptNamesAnUnknownSourceAndAMissingPlugin) {
   TempDir dir;
   const CommandResult unknown = run_in_sim("bogus:thing", "true", dir);
   EXPECT_EQ(unknown.exit_code, 2);
-  EXPECT_EQ(unknown.err, "with-openni2-sim: unknown source 'bogus:thing' (use tum:DIR, folder:DIR or synthetic:NAME)\n");
+  EXPECT_EQ(unknown.err,
+            "with-openni2-sim: unknown source 'bogus:thing' (use tum:DIR, folder:DIR or synthetic:NAME)\n");
   const std::string line = "SCANFORGE_SIM_PLUGIN=/nonexistent/lib.so " + quoted(kScript.string()) +
                            " synthetic:tabletop true 2>" + (dir / "err.txt");
   EXPECT_NE(std::system(line.c_str()), 0);

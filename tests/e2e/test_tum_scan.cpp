@@ -32,8 +32,8 @@ TEST(TumScan, Fr1RpyAll360FramesTrackedWithin5cmAte) {
   const fs::path seq = fs::path(SF_SHARED_DATA_DIR) / "tum_fr1_rpy";
   if (!fs::exists(seq / "depth.txt")) GTEST_SKIP() << "no shared TUM data at " << seq;
   TempDir dir;
-  const auto r = run_scanforge("scan --source tum:" + seq.string() + " --trajectory " + (dir / "t.txt") +
-                                   " --mesh " + (dir / "m.ply") + " --stats " + (dir / "s.json"),
+  const auto r = run_scanforge("scan --source tum:" + seq.string() + " --trajectory " + (dir / "t.txt") + " --mesh " +
+                                   (dir / "m.ply") + " --stats " + (dir / "s.json"),
                                dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(count_lines(read_text(dir / "t.txt")), 1 + 360);
@@ -47,9 +47,7 @@ TEST(TumScan, Fr1RpyAll360FramesTrackedWithin5cmAte) {
   EXPECT_EQ(nlohmann::json::parse(in)["tracked"].get<int>(), 360);
   EXPECT_GT(fs::file_size(dir / "m.ply"), 10000u);
 
-  {
-    std::ofstream(dir / "float.toml") << "[pipeline]\nkernels = \"float-ref\"\n";
-  }
+  { std::ofstream(dir / "float.toml") << "[pipeline]\nkernels = \"float-ref\"\n"; }
   const auto reference = run_scanforge("scan --source tum:" + seq.string() + " --config float.toml --trajectory " +
                                            (dir / "ref.txt") + " --mesh " + (dir / "ref.ply"),
                                        dir);
@@ -63,8 +61,8 @@ TEST(TumScan, Fr1RpyAll360FramesTrackedWithin5cmAte) {
 TEST(TumScan, ShippedClipTracksEveryFrameWithin5cmAte) {
   const fs::path seq = fs::path(SF_SOURCE_DIR) / "data" / "tum_fr1_rpy_clip";
   TempDir dir;
-  const auto r = run_scanforge("scan --source tum:" + seq.string() + " --trajectory " + (dir / "t.txt") +
-                                   " --mesh " + (dir / "m.obj") + " --stats " + (dir / "s.json"),
+  const auto r = run_scanforge("scan --source tum:" + seq.string() + " --trajectory " + (dir / "t.txt") + " --mesh " +
+                                   (dir / "m.obj") + " --stats " + (dir / "s.json"),
                                dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const double ate = ate_from_tool((seq / "groundtruth.txt").string(), dir / "t.txt", dir);

@@ -16,11 +16,11 @@
 #include <thread>
 #include <vector>
 
-#include "firmware/appliance/appliance.hpp"
-#include "firmware/appliance/open_later_sensor.hpp"
 #include "bus/channels.hpp"
 #include "bus/mesh_chunks.hpp"
 #include "bus/messages.hpp"
+#include "firmware/appliance/appliance.hpp"
+#include "firmware/appliance/open_later_sensor.hpp"
 #include "firmware/sources.hpp"
 #include "hal/sim/buttons_sim.hpp"
 #include "hal/sim/leds_sim.hpp"
@@ -91,7 +91,8 @@ class ApplianceHarness {
       if (tick) tick(bus);
     };
     appliance_ = std::make_unique<fw::app::Appliance>(
-        config_, fw::app::ApplianceDevices{*sensor_, *buttons_, *leds_, hal::SteadyClock::instance(), false, open_at_boot},
+        config_,
+        fw::app::ApplianceDevices{*sensor_, *buttons_, *leds_, hal::SteadyClock::instance(), false, open_at_boot},
         std::move(run));
     thread_ = std::thread([this] { exit_code_ = appliance_->run(); });
     return true;
@@ -201,41 +202,43 @@ class ApplianceHarness {
     if (write_fd_ >= 0) (void)!write(write_fd_, text.data(), text.size());
   }
   void subscribe(bus::LcmBus& bus) {
-    (void)bus.subscribe(bus::kStatusChannel, [this](const std::string&, const void* data, std::size_t size,
-                                                        std::int64_t) {
-      scanforge::status_t s;
-      std::lock_guard lock(mutex_);
-      if (bus::decode_status(data, size, s)) statuses_.push_back(s);
-      else ++bad_messages_;
-    });
-    (void)bus.subscribe(bus::kPreviewChannel, [this](const std::string&, const void* data, std::size_t size,
-                                                         std::int64_t) {
-      scanforge::preview_t p;
-      std::lock_guard lock(mutex_);
-      if (!bus::decode_preview(data, size, p)) {
-        ++bad_messages_;
-        return;
-      }
-      ++previews_;
-      int lit = 0;
-      for (auto pixel : p.pixels) lit += pixel != 0;
-      if (lit > 100) ++lit_previews_;
-    });
-    (void)bus.subscribe(bus::kMeshChannel, [this](const std::string&, const void* data, std::size_t size,
-                                                      std::int64_t) {
-      scanforge::mesh_chunk_t chunk;
-      std::lock_guard lock(mutex_);
-      if (!bus::decode_mesh_chunk(data, size, chunk)) {
-        ++bad_messages_;
-        return;
-      }
-      ++chunks_;
-      std::string why;
-      if (reassembler_.add(chunk, &why) == bus::MeshReassembler::Added::completed) {
-        bus::MeshReassembler::File file;
-        while (reassembler_.take(file)) files_.push_back(std::move(file));
-      }
-    });
+    (void)bus.subscribe(bus::kStatusChannel,
+                        [this](const std::string&, const void* data, std::size_t size, std::int64_t) {
+                          scanforge::status_t s;
+                          std::lock_guard lock(mutex_);
+                          if (bus::decode_status(data, size, s))
+                            statuses_.push_back(s);
+                          else
+                            ++bad_messages_;
+                        });
+    (void)bus.subscribe(bus::kPreviewChannel,
+                        [this](const std::string&, const void* data, std::size_t size, std::int64_t) {
+                          scanforge::preview_t p;
+                          std::lock_guard lock(mutex_);
+                          if (!bus::decode_preview(data, size, p)) {
+                            ++bad_messages_;
+                            return;
+                          }
+                          ++previews_;
+                          int lit = 0;
+                          for (auto pixel : p.pixels) lit += pixel != 0;
+                          if (lit > 100) ++lit_previews_;
+                        });
+    (void)bus.subscribe(bus::kMeshChannel,
+                        [this](const std::string&, const void* data, std::size_t size, std::int64_t) {
+                          scanforge::mesh_chunk_t chunk;
+                          std::lock_guard lock(mutex_);
+                          if (!bus::decode_mesh_chunk(data, size, chunk)) {
+                            ++bad_messages_;
+                            return;
+                          }
+                          ++chunks_;
+                          std::string why;
+                          if (reassembler_.add(chunk, &why) == bus::MeshReassembler::Added::completed) {
+                            bus::MeshReassembler::File file;
+                            while (reassembler_.take(file)) files_.push_back(std::move(file));
+                          }
+                        });
   }
 
   fw::app::ApplianceConfig config_;

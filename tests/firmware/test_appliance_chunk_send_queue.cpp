@@ -88,9 +88,9 @@ TEST(ChunkSendQueue, ARunForChunksAlreadySentIsSentAgain) {
   ChunkSendQueue queue;
   const auto file = file_with(5, 10);
   ASSERT_EQ(queue.add(file, 0, 9), ChunkSendQueue::Added::queued);
-  for (int i = 0; i < 5; ++i) queue.pop_chunk();  // 0..4 sent
+  for (int i = 0; i < 5; ++i) queue.pop_chunk();                    // 0..4 sent
   EXPECT_EQ(queue.add(file, 2, 4), ChunkSendQueue::Added::merged);  // lost on the way: again
-  EXPECT_EQ(drain(queue).size(), 8u);  // 2..9
+  EXPECT_EQ(drain(queue).size(), 8u);                               // 2..9
 }
 
 }  // namespace

@@ -155,16 +155,15 @@ TEST(ApplianceConfig, UnknownSectionsAndKeysNameTheKey) {
 TEST(ApplianceConfig, BadValuesNameTheKeyAndValue) {
   EXPECT_EQ(parse_error(kMinimal + "[lcm]\nstatus_hz = 0\n"), "a.toml: lcm.status_hz = 0 is out of range [1, 100]");
   EXPECT_EQ(parse_error(kMinimal + "[lcm]\nmesh_zstd = 1\n"), "a.toml: lcm.mesh_zstd must be true or false");
-  EXPECT_NE(parse_error(with_formats("[\"ply\", \"png\"]")).find("export.formats has \"png\""),
-            std::string::npos);
-  EXPECT_NE(parse_error(with_formats("[\"ply\", \"ply\"]")).find("names \"ply\" twice"),
-            std::string::npos);
+  EXPECT_NE(parse_error(with_formats("[\"ply\", \"png\"]")).find("export.formats has \"png\""), std::string::npos);
+  EXPECT_NE(parse_error(with_formats("[\"ply\", \"ply\"]")).find("names \"ply\" twice"), std::string::npos);
   EXPECT_NE(parse_error(with_formats("[]")).find("export.formats must be"), std::string::npos);
 }
 
 TEST(ApplianceConfig, RulesBetweenKeys) {
-  const std::string no_script = "[sensor]\nuri = \"synthetic\"\n[buttons]\nbackend = \"fifo\"\n[leds]\nbackend = "
-                                "\"sim\"\n[export]\ndir = \"o\"\n";
+  const std::string no_script =
+      "[sensor]\nuri = \"synthetic\"\n[buttons]\nbackend = \"fifo\"\n[leds]\nbackend = "
+      "\"sim\"\n[export]\ndir = \"o\"\n";
   EXPECT_EQ(parse_error(no_script), "a.toml: buttons.script is required with backend = \"fifo\"");
   EXPECT_NE(parse_error(kMinimal + "[commands]\nenabled = true\n").find("commands.key_file is required"),
             std::string::npos);

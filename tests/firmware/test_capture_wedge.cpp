@@ -14,7 +14,6 @@
 namespace sf::fw {
 namespace {
 
-
 // Delivers frames, goes quiet (reads time out) after `wedge_after` of them, and delivers again
 // once the resetter has been called `heals_after_resets` times (never, when 0).
 class WedgingSensor final : public hal::DepthSensor {

@@ -11,15 +11,15 @@ namespace {
 bool same(const pipe::PipelineConfig& a, const pipe::PipelineConfig& b) {
   const auto& p = a.preprocess;
   const auto& q = b.preprocess;
-  return a.kernels == b.kernels && a.deadline.budget_ms == b.deadline.budget_ms && a.compute_width == b.compute_width && a.compute_height == b.compute_height &&
-         p.min_depth_m == q.min_depth_m && p.max_depth_m == q.max_depth_m && p.roi_left == q.roi_left &&
-         p.roi_top == q.roi_top && p.roi_right == q.roi_right && p.roi_bottom == q.roi_bottom &&
-         p.morph_close_radius == q.morph_close_radius && p.erode_radius == q.erode_radius &&
-         p.bilateral_radius == q.bilateral_radius && p.bilateral_sigma_space_px == q.bilateral_sigma_space_px &&
+  return a.kernels == b.kernels && a.deadline.budget_ms == b.deadline.budget_ms && a.compute_width == b.compute_width &&
+         a.compute_height == b.compute_height && p.min_depth_m == q.min_depth_m && p.max_depth_m == q.max_depth_m &&
+         p.roi_left == q.roi_left && p.roi_top == q.roi_top && p.roi_right == q.roi_right &&
+         p.roi_bottom == q.roi_bottom && p.morph_close_radius == q.morph_close_radius &&
+         p.erode_radius == q.erode_radius && p.bilateral_radius == q.bilateral_radius &&
+         p.bilateral_sigma_space_px == q.bilateral_sigma_space_px &&
          p.bilateral_sigma_depth_m == q.bilateral_sigma_depth_m &&
          a.icp.iterations_coarse_to_fine == b.icp.iterations_coarse_to_fine &&
-         a.preprocess.undistort == b.preprocess.undistort &&
-         a.icp.distance_threshold_m == b.icp.distance_threshold_m &&
+         a.preprocess.undistort == b.preprocess.undistort && a.icp.distance_threshold_m == b.icp.distance_threshold_m &&
          a.icp.angle_threshold_deg == b.icp.angle_threshold_deg && a.icp.max_residual_m == b.icp.max_residual_m &&
          a.icp.min_inlier_fraction == b.icp.min_inlier_fraction &&
          a.icp.weight_by_depth_noise == b.icp.weight_by_depth_noise &&
@@ -45,9 +45,10 @@ TEST(Config, ShippedDefaultFileEqualsTheBuiltInDefaults) {
 TEST(Config, ReadsScalarsArraysAndSingleNumbersForVectors) {
   pipe::PipelineConfig c;
   std::string error;
-  ASSERT_TRUE(parse_config("[volume]\nresolution = 128\nsize_m = [2.0, 1.5, 1]\n[icp]\niterations = [1, 2, 3]\n"
-                           "[preprocess]\nmax_depth_m = 3\n",
-                           "t.toml", c, error))
+  ASSERT_TRUE(
+      parse_config("[volume]\nresolution = 128\nsize_m = [2.0, 1.5, 1]\n[icp]\niterations = [1, 2, 3]\n"
+                   "[preprocess]\nmax_depth_m = 3\n",
+                   "t.toml", c, error))
       << error;
   EXPECT_EQ(c.volume.resolution, Eigen::Vector3i(128, 128, 128));
   EXPECT_EQ(c.volume.size_m, Eigen::Vector3f(2.0f, 1.5f, 1.0f));
@@ -74,7 +75,8 @@ TEST(Config, BadInputGivesOneLineNamingTheFileAndKey) {
       {"[icp]\nweight_by_depth_noise = 1\n", "t.toml: icp.weight_by_depth_noise must be true or false"},
       {"[preprocess]\nmin_depth_m = 2.0\nmax_depth_m = 1.0\n", "min_depth_m must be less than"},
       {"[volume]\ntruncation_m = 0.001\n", "volume.truncation_m = 0.001 is smaller than one voxel"},
-      {"[volume]\nresolution = 1024\n", "t.toml: volume.resolution 1024x1024x1024 needs 3072 MiB, over the 1024 MiB limit"},
+      {"[volume]\nresolution = 1024\n",
+       "t.toml: volume.resolution 1024x1024x1024 needs 3072 MiB, over the 1024 MiB limit"},
       {"[icp\n", "t.toml:1:"},
       {"[icp]\niterations = [4, 5, 0]\n", "t.toml: icp.iterations: the last (finest) level needs at least 1"},
       {"[pipeline]\nkernels = \"neon\"\n", "t.toml: pipeline.kernels = \"neon\" is not \"fixed\" | \"float-ref\""},
@@ -96,10 +98,11 @@ TEST(Config, ControlCharactersAreRefusedNamingTheLineAndByte) {
   // inside a string once let non-ASCII text reach toml++'s undefined behaviour.
   static constexpr char kWithNul[] = "[icp]\n# fine\niterations = [4, 5, 10] # \"a\0b\xd0\xb4\"\n";
   const std::string with_nul(kWithNul, sizeof kWithNul - 1);
-  for (const auto& [text, expected] : {std::pair<std::string, std::string>{with_nul, "t.toml:3: control character 0x00"},
-                                       {"[icp]\x01\n", "t.toml:1: control character 0x01"},
-                                       {"[icp]\n\n\x7f = 1\n", "t.toml:3: control character 0x7f"},
-                                       {"[icp]\rx = 1\n", "t.toml:1: control character 0x0d"}}) {
+  for (const auto& [text, expected] :
+       {std::pair<std::string, std::string>{with_nul, "t.toml:3: control character 0x00"},
+        {"[icp]\x01\n", "t.toml:1: control character 0x01"},
+        {"[icp]\n\n\x7f = 1\n", "t.toml:3: control character 0x7f"},
+        {"[icp]\rx = 1\n", "t.toml:1: control character 0x0d"}}) {
     pipe::PipelineConfig c;
     std::string error;
     EXPECT_FALSE(parse_config(text, "t.toml", c, error));
@@ -192,7 +195,8 @@ TEST(Config, HostileInputStillGivesOneLineErrors) {
 TEST(Config, NonAsciiInCommentsIsFine) {
   pipe::PipelineConfig config;
   std::string error;
-  EXPECT_TRUE(parse_config("# r\xc3\xa9glage du volume\n[volume]\nresolution = 128 # caf\xc3\xa9\n", "t.toml", config, error))
+  EXPECT_TRUE(
+      parse_config("# r\xc3\xa9glage du volume\n[volume]\nresolution = 128 # caf\xc3\xa9\n", "t.toml", config, error))
       << error;
   EXPECT_EQ(config.volume.resolution.x(), 128);
   // A '#' inside a string starts no comment: what follows it is still refused.

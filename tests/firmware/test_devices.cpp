@@ -19,7 +19,8 @@ Status none(std::vector<hal::SensorInfo>& out) {
 }
 
 Status one_camera(std::vector<hal::SensorInfo>& out) {
-  out = {{"openni2:1d27/0601@1/4", "PrimeSense Carmine 1.09",
+  out = {{"openni2:1d27/0601@1/4",
+          "PrimeSense Carmine 1.09",
           {{640, 480, 30, hal::PixelFormat::depth_mm}, {320, 240, 60, hal::PixelFormat::depth_mm}},
           {{640, 480, 30, hal::PixelFormat::rgb888}}}};
   return Status::ok();
@@ -45,7 +46,7 @@ SourceScheme builtin_scheme(const char* name, Enumerate enumerate) {
 
 TEST(Devices, NoHardwareSaysSoNamingEveryBackendTried) {
   const SourceScheme backends[] = {device_scheme("openni2", none), device_scheme("freenect", none),
-                                    device_scheme("v4l2", broken), builtin_scheme("synthetic", builtin)};
+                                   device_scheme("v4l2", broken), builtin_scheme("synthetic", builtin)};
   std::ostringstream out, err;
   EXPECT_EQ(list_devices(backends, out, err), 0);
   EXPECT_EQ(out.str(),
@@ -70,7 +71,8 @@ TEST(Devices, FoundSensorIsListedWithUriModelAndModes) {
 
 TEST(Devices, RealBackendListIncludesTheSyntheticScenes) {
   bool synthetic = false;
-  for (const SourceScheme& s : source_schemes()) synthetic = synthetic || (std::string(s.name) == "synthetic" && s.enumerate);
+  for (const SourceScheme& s : source_schemes())
+    synthetic = synthetic || (std::string(s.name) == "synthetic" && s.enumerate);
   EXPECT_TRUE(synthetic);
   std::vector<hal::SensorInfo> all;
   ASSERT_TRUE(enumerate_sources(all));

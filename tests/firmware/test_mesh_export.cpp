@@ -17,8 +17,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 #include "base/atomic_file.hpp"
 
@@ -31,8 +31,11 @@ namespace fs = std::filesystem;
 // short decimals, and an odd vertex that no triangle uses.
 pipe::Mesh make_mesh() {
   pipe::Mesh mesh;
-  mesh.vertices = {{0.1f, 0.2f, 0.3f}, {1.2345678f, -0.3f, 0.25f}, {0.4f, 1.1f, -3.25e-5f},
-                   {0.5f, 0.6f, 1234.5f}, {-7.0f, 1e-30f, 3.0e7f}};
+  mesh.vertices = {{0.1f, 0.2f, 0.3f},
+                   {1.2345678f, -0.3f, 0.25f},
+                   {0.4f, 1.1f, -3.25e-5f},
+                   {0.5f, 0.6f, 1234.5f},
+                   {-7.0f, 1e-30f, 3.0e7f}};
   mesh.triangles = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}};
   for (const auto& v : mesh.vertices) mesh.normals.push_back((v - Eigen::Vector3f(0.5f, 0.5f, 0.5f)).normalized());
   return mesh;
@@ -87,10 +90,14 @@ Eigen::Vector3f vec3_le(const std::string& b, std::size_t at) {
 std::string expected_ply_header(std::size_t vertices, std::size_t faces) {
   return "ply\n"
          "format binary_little_endian 1.0\n"
-         "element vertex " + std::to_string(vertices) + "\n"
+         "element vertex " +
+         std::to_string(vertices) +
+         "\n"
          "property float x\nproperty float y\nproperty float z\n"
          "property float nx\nproperty float ny\nproperty float nz\n"
-         "element face " + std::to_string(faces) + "\n"
+         "element face " +
+         std::to_string(faces) +
+         "\n"
          "property list uchar uint vertex_indices\n"
          "end_header\n";
 }

@@ -25,13 +25,16 @@ class RecordTest : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() / ("scanforge-record-" + std::string(info->name()) + "-" + std::to_string(::getpid()));
+    dir_ = fs::temp_directory_path() /
+           ("scanforge-record-" + std::string(info->name()) + "-" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
   std::string path(const std::string& name) const { return (dir_ / name).string(); }
-  int entries() const { return static_cast<int>(std::distance(fs::directory_iterator(dir_), fs::directory_iterator())); }
+  int entries() const {
+    return static_cast<int>(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()));
+  }
 
   fs::path dir_;
 };
@@ -46,8 +49,14 @@ TEST(RecordFormats, DefaultIsOniForOpenNI2SourcesAndFolderOtherwise) {
 
 TEST(RecordFormats, DispatchMakesOniAndFolderRecordersAndNamesUnknownFormats) {
   std::unique_ptr<hal::FrameRecorder> recorder;
-  EXPECT_TRUE(make_recorder("oni", recorder).is_ok());
-  EXPECT_NE(recorder, nullptr);
+  if (const Status oni = make_recorder("oni", recorder); oni.code() == StatusCode::unsupported) {
+    EXPECT_EQ(oni.message(),
+              "record --format oni: this scanforge was built without the openni2 backend "
+              "(configure with -DSCANFORGE_WITH_OPENNI2=ON)");
+  } else {
+    EXPECT_TRUE(oni.is_ok()) << oni.message();
+    EXPECT_NE(recorder, nullptr);
+  }
   EXPECT_TRUE(make_recorder("folder", recorder).is_ok());
   EXPECT_NE(recorder, nullptr);
   const Status s = make_recorder("avi", recorder);
@@ -83,7 +92,9 @@ TEST_F(RecordTest, FolderRecordingOfTumFramesReadsBackAsTheSameMillimetres) {
     EXPECT_TRUE(std::equal(want.depth_mm.data(), want.depth_mm.data() + want.depth_mm.size(), got.depth_mm.data()))
         << "frame " << i;
     ASSERT_EQ(got.has_ground_truth, want.has_ground_truth);
-    if (want.has_ground_truth) EXPECT_TRUE(got.T_world_from_cam_truth.isApprox(want.T_world_from_cam_truth, 1e-9));
+    if (want.has_ground_truth) {
+      EXPECT_TRUE(got.T_world_from_cam_truth.isApprox(want.T_world_from_cam_truth, 1e-9));
+    }
   }
 }
 

@@ -95,7 +95,8 @@ TEST(StateMachine, EveryStateIsReachableFromBoot) {
 }
 
 TEST(StateMachine, EveryStateHasAWayBackToIdle) {
-  for (State s : all_states()) EXPECT_TRUE(reachable(s).count(State::idle)) << to_string(s) << " never gets back to idle";
+  for (State s : all_states())
+    EXPECT_TRUE(reachable(s).count(State::idle)) << to_string(s) << " never gets back to idle";
 }
 
 TEST(StateMachine, EveryStateButBootAnswersTerminateOrFinishesFirst) {
@@ -118,11 +119,12 @@ TEST(StateMachine, EveryStateButBootAnswersTerminateOrFinishesFirst) {
 
 TEST(StateMachine, ScanStopFinalizesExportsAndReturnsToIdle) {
   std::vector<Action> actions;
-  const auto states = run(State::boot,
-                          {Event::booted, Event::start_stop_pressed, Event::start_stop_pressed, Event::finalized,
-                           Event::exported},
-                          &actions);
-  EXPECT_EQ(states, (std::vector<State>{State::idle, State::scanning, State::finalizing, State::exporting, State::idle}));
+  const auto states =
+      run(State::boot,
+          {Event::booted, Event::start_stop_pressed, Event::start_stop_pressed, Event::finalized, Event::exported},
+          &actions);
+  EXPECT_EQ(states,
+            (std::vector<State>{State::idle, State::scanning, State::finalizing, State::exporting, State::idle}));
   EXPECT_EQ(actions, (std::vector<Action>{Action::none, Action::begin_scan, Action::finalize_scan, Action::write_export,
                                           Action::none}));
 }
@@ -137,8 +139,8 @@ TEST(StateMachine, LongPressDiscardsFromEveryScanState) {
 }
 
 TEST(StateMachine, TrackingLossPausesIntegrationAndRecovers) {
-  const auto states = run(State::scanning, {Event::tracking_lost, Event::tracking_recovered, Event::tracking_lost,
-                                            Event::reset_pressed});
+  const auto states = run(
+      State::scanning, {Event::tracking_lost, Event::tracking_recovered, Event::tracking_lost, Event::reset_pressed});
   EXPECT_EQ(states, (std::vector<State>{State::lost_tracking, State::scanning, State::lost_tracking, State::scanning}));
 }
 
@@ -163,8 +165,9 @@ TEST(StateMachine, ResetClearsTheVolumeInAScanAndAnErrorOtherwise) {
 
 TEST(StateMachine, FailedExportIsHeldAndRetriedByExport) {
   std::vector<Action> actions;
-  const auto states = run(State::exporting, {Event::export_failed, Event::export_pressed, Event::export_failed,
-                                             Event::reset_pressed, Event::export_pressed, Event::exported},
+  const auto states = run(State::exporting,
+                          {Event::export_failed, Event::export_pressed, Event::export_failed, Event::reset_pressed,
+                           Event::export_pressed, Event::exported},
                           &actions);
   EXPECT_EQ(states, (std::vector<State>{State::error, State::exporting, State::error, State::idle, State::exporting,
                                         State::idle}));

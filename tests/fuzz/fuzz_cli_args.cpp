@@ -16,8 +16,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::uint64_t n = 0;
   if (parse_positive_integer(text, n).empty()) {
     sf::fuzz::check(n > 0, "--frames accepted 0", text);
-    sf::fuzz::check(text.find_first_not_of("0123456789") == std::string_view::npos,
-                    "--frames accepted a non-digit", text);
+    sf::fuzz::check(text.find_first_not_of("0123456789") == std::string_view::npos, "--frames accepted a non-digit",
+                    text);
   } else {
     sf::fuzz::check(n == 0, "a refused --frames changed the output", text);
   }

@@ -6,8 +6,8 @@
 #include <string_view>
 #include <vector>
 
-#include "fuzz_common.hpp"
 #include "base/status.hpp"
+#include "fuzz_common.hpp"
 
 namespace sf::fuzz {
 

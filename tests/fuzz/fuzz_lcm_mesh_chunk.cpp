@@ -45,9 +45,9 @@ void check_reassembler(MeshReassembler& r, const mesh_chunk_t& chunk) {
     sf::fuzz::check(static_cast<std::int64_t>(file.bytes.size()) <= kFuzzMaxMeshBytes, "file over the cap");
     if (file.mesh_id == chunk.mesh_id) {
       sf::fuzz::check(static_cast<std::int64_t>(file.bytes.size()) == chunk.total_bytes, "file of another size");
-      sf::fuzz::check(sf::bus::crc32_of(file.bytes.data(), file.bytes.size()) ==
-                          static_cast<std::uint32_t>(chunk.file_crc32),
-                      "file fails its CRC");
+      sf::fuzz::check(
+          sf::bus::crc32_of(file.bytes.data(), file.bytes.size()) == static_cast<std::uint32_t>(chunk.file_crc32),
+          "file fails its CRC");
     }
   }
 }

@@ -50,8 +50,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   sf::fuzz::check(uri.starts_with(synthetic::kScheme), "accepted a URI without the synthetic: scheme");
   const std::string_view rest = uri.substr(synthetic::kScheme.size());
-  sf::fuzz::check(!out.scene.empty() && out.scene == rest.substr(0, rest.find('?')),
-                  "scene is not the URI's name part", out.scene);
+  sf::fuzz::check(!out.scene.empty() && out.scene == rest.substr(0, rest.find('?')), "scene is not the URI's name part",
+                  out.scene);
   sf::fuzz::check(out.frames <= 1000000, "frames above 1000000");
   sf::fuzz::check(out.noise.range_limits, "a URI switched the range limits off");
 

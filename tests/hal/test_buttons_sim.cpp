@@ -53,12 +53,12 @@ TEST(ButtonsSim, BouncesUnder20msAreIgnored) {
   ButtonsSim buttons({}, clock);
   // A contact that chatters for 12 ms on the way down and 15 ms on the way up, and a 19 ms
   // glitch on its own: one press and one release, stamped at the last bounce.
-  ASSERT_TRUE(buttons.open_text(
-      "100 reset down\n104 reset up\n107 reset down\n112 reset up\n"
-      "112 reset down\n"
-      "600 reset up\n605 reset down\n615 reset up\n"
-      "2000 export down\n2019 export up\n",
-      "bounce.txt"));
+  ASSERT_TRUE(
+      buttons.open_text("100 reset down\n104 reset up\n107 reset down\n112 reset up\n"
+                        "112 reset down\n"
+                        "600 reset up\n605 reset down\n615 reset up\n"
+                        "2000 export down\n2019 export up\n",
+                        "bounce.txt"));
   const auto events = drain(buttons);
   ASSERT_EQ(events.size(), 2u);
   EXPECT_EQ(events[0].button, Button::reset);
@@ -282,7 +282,8 @@ TEST(ButtonLogic, SeededHeldButtonGivesNoPressAndNoLongPress) {
 
 TEST(ButtonTiming, OutOfRangeValuesAreNamed) {
   EXPECT_EQ(validate(ButtonTiming{0, 1500}).message(), "buttons: debounce_ms = 0 is out of range [1, 1000]");
-  EXPECT_EQ(validate(ButtonTiming{20, 10}).message(), "buttons: long_press_ms = 10 is out of range (debounce_ms, 60000]");
+  EXPECT_EQ(validate(ButtonTiming{20, 10}).message(),
+            "buttons: long_press_ms = 10 is out of range (debounce_ms, 60000]");
   EXPECT_TRUE(validate(ButtonTiming{}));
 }
 

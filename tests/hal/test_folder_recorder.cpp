@@ -17,7 +17,8 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path fresh_dir(const char* name) {
-  const fs::path dir = fs::temp_directory_path() / (std::string("scanforge-folder-rec-") + name + "-" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / (std::string("scanforge-folder-rec-") + name + "-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   return dir;
 }

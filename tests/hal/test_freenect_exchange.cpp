@@ -113,8 +113,7 @@ TEST(FreenectExchange, LosslessProducerLosesNoFrameToSlowReader) {
   std::thread producer([&] {
     for (int i = 0; i < kFrames; ++i) {
       publish_value(x, static_cast<std::uint16_t>(i), static_cast<std::uint32_t>(i));
-      while (!x.wait_taken(100)) {
-      }
+      while (!x.wait_taken(100)) {}
     }
     x.finish({StatusCode::end_of_stream, "end"});
   });

@@ -25,9 +25,15 @@ namespace fs = std::filesystem;
 class ModeOnlySensor final : public DepthSensor {
  public:
   explicit ModeOnlySensor(DepthMode mode) : mode_(mode) {}
-  Status enumerate(std::vector<SensorInfo>& out) override { out.clear(); return Status::ok(); }
+  Status enumerate(std::vector<SensorInfo>& out) override {
+    out.clear();
+    return Status::ok();
+  }
   Status open(std::string_view) override { return Status::ok(); }
-  Status list_modes(std::vector<DepthMode>& out) const override { out = {mode_}; return Status::ok(); }
+  Status list_modes(std::vector<DepthMode>& out) const override {
+    out = {mode_};
+    return Status::ok();
+  }
   Status select_mode(const DepthMode&) override { return Status::ok(); }
   DepthMode mode() const override { return mode_; }
   Status start() override { return Status::ok(); }

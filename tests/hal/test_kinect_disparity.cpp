@@ -10,9 +10,9 @@ namespace {
 // Expected values computed by hand from 1000 / (-0.0030711016 d + 3.3309495161).
 TEST(KinectDisparity, TableMatchesHandComputedModel) {
   const auto& lut = kinect_mm_from_disparity_lut();
-  EXPECT_EQ(lut[0], 300);    // 300.21
-  EXPECT_EQ(lut[1], 300);    // 300.49
-  EXPECT_EQ(lut[500], 557);  // 556.98
+  EXPECT_EQ(lut[0], 300);      // 300.21
+  EXPECT_EQ(lut[1], 300);      // 300.49
+  EXPECT_EQ(lut[500], 557);    // 556.98
   EXPECT_EQ(lut[1000], 3848);  // 3848.40
   EXPECT_EQ(lut[1050], 9408);  // 9407.97
   EXPECT_NEAR(kinect_depth_mm_from_disparity(1000), 3848.405, 0.001);

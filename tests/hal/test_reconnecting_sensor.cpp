@@ -218,8 +218,8 @@ TEST(ReconnectPolicy, OutOfRangeFieldsAreNamed) {
 TEST(FlakyUri, SplitsOptionsFromTheInnerUri) {
   sim::FlakyOptions options;
   std::string inner;
-  ASSERT_TRUE(sim::parse_flaky_uri("flaky:disconnect_at=20&return_after_ms=300@synthetic:tabletop?frames=60", options,
-                                   inner));
+  ASSERT_TRUE(
+      sim::parse_flaky_uri("flaky:disconnect_at=20&return_after_ms=300@synthetic:tabletop?frames=60", options, inner));
   EXPECT_EQ(inner, "synthetic:tabletop?frames=60");
   EXPECT_EQ(options.disconnect_at, 20u);
   EXPECT_EQ(options.return_after_ms, 300);

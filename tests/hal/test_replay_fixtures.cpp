@@ -37,9 +37,8 @@ bool run_write(WriteJob* job) {
   }
   png_init_io(png, job->fp);
   png_set_compression_level(png, job->compression);
-  png_set_IHDR(png, info, static_cast<png_uint_32>(job->width), static_cast<png_uint_32>(job->height),
-               job->bit_depth, job->color_type, job->interlace, PNG_COMPRESSION_TYPE_DEFAULT,
-               PNG_FILTER_TYPE_DEFAULT);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(job->width), static_cast<png_uint_32>(job->height), job->bit_depth,
+               job->color_type, job->interlace, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
   png_set_interlace_handling(png);
   png_write_image(png, job->rows);  // bytes already in PNG (big-endian) order
@@ -71,8 +70,7 @@ bool run_read(ReadJob* job) {
   job->width = png_get_image_width(png, info);
   job->height = png_get_image_height(png, info);
   const bool ok_format = png_get_bit_depth(png, info) == 16 && png_get_color_type(png, info) == PNG_COLOR_TYPE_GRAY;
-  if (!ok_format || job->header_only ||
-      static_cast<std::size_t>(job->width) * job->height > job->capacity) {
+  if (!ok_format || job->header_only || static_cast<std::size_t>(job->width) * job->height > job->capacity) {
     png_destroy_read_struct(&png, &info, nullptr);
     return ok_format && job->header_only;
   }
@@ -111,9 +109,18 @@ bool write_png(const fs::path& file, int width, int height, const std::vector<st
   int bytes_per_sample = 2;
   switch (kind) {
     case PngKind::grey16: break;
-    case PngKind::grey8: job.bit_depth = 8; bytes_per_sample = 1; break;
-    case PngKind::rgb16: job.color_type = PNG_COLOR_TYPE_RGB; channels = 3; break;
-    case PngKind::grey_alpha16: job.color_type = PNG_COLOR_TYPE_GRAY_ALPHA; channels = 2; break;
+    case PngKind::grey8:
+      job.bit_depth = 8;
+      bytes_per_sample = 1;
+      break;
+    case PngKind::rgb16:
+      job.color_type = PNG_COLOR_TYPE_RGB;
+      channels = 3;
+      break;
+    case PngKind::grey_alpha16:
+      job.color_type = PNG_COLOR_TYPE_GRAY_ALPHA;
+      channels = 2;
+      break;
   }
   const std::size_t row_bytes = static_cast<std::size_t>(width) * channels * bytes_per_sample;
   std::vector<png_byte> pixels(row_bytes * static_cast<std::size_t>(height));

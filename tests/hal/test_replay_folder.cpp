@@ -104,8 +104,9 @@ TEST_F(FolderReplayTest, PoseFileBecomesGroundTruth) {
 
 TEST_F(FolderReplayTest, NonFinitePoseMeansNoGroundTruth) {
   add_frame(0, 1);
-  testing::write_text(dir_ / frame_name(0, "pose.txt"), "-inf -inf -inf -inf\n-inf -inf -inf -inf\n"
-                                                        "-inf -inf -inf -inf\n-inf -inf -inf -inf\n");
+  testing::write_text(dir_ / frame_name(0, "pose.txt"),
+                      "-inf -inf -inf -inf\n-inf -inf -inf -inf\n"
+                      "-inf -inf -inf -inf\n-inf -inf -inf -inf\n");
   FolderDepthSensor sensor;
   ASSERT_TRUE(sensor.open(uri()).is_ok());
   EXPECT_FALSE(sensor.frames()[0].has_ground_truth);

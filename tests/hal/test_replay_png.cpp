@@ -42,7 +42,8 @@ std::vector<std::uint8_t> chunk(std::string_view type, std::size_t size) {
   out[8] = 'k';
   out[9] = 0;
   const std::uint32_t crc = crc32(&out[4], 4 + size);
-  for (int i = 0; i < 4; ++i) out[8 + size + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(crc >> (24 - 8 * i));
+  for (int i = 0; i < 4; ++i)
+    out[8 + size + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(crc >> (24 - 8 * i));
   return out;
 }
 
@@ -78,7 +79,8 @@ TEST_F(PngDepthDecoderTest, DecodesSixteenBitGreyValuesExactly) {
   const std::string file = write("a.png", values);
   ASSERT_TRUE(decoder_.decode(file.c_str(), image_.view()).is_ok());
   for (int y = 0; y < kH; ++y)
-    for (int x = 0; x < kW; ++x) ASSERT_EQ(image_.at(x, y), values[static_cast<std::size_t>(y * kW + x)]) << x << "," << y;
+    for (int x = 0; x < kW; ++x)
+      ASSERT_EQ(image_.at(x, y), values[static_cast<std::size_t>(y * kW + x)]) << x << "," << y;
 }
 
 TEST_F(PngDepthDecoderTest, DecodesInterlacedImage) {

@@ -317,14 +317,14 @@ TEST_P(TumIntrinsicsByName, FollowTheSequenceName) {
   EXPECT_EQ(K.height, kH);
 }
 
-INSTANTIATE_TEST_SUITE_P(Sequences, TumIntrinsicsByName,
-                         ::testing::Values(
-                             NamedIntrinsics{"rgbd_dataset_freiburg1_rpy", 517.3f, 516.5f, 318.6f, 255.3f, 0.2624f, 1.1633f},
-                             NamedIntrinsics{"tum_fr1_desk", 517.3f, 516.5f, 318.6f, 255.3f, 0.2624f, 1.1633f},
-                             NamedIntrinsics{"rgbd_dataset_freiburg2_xyz", 520.9f, 521.0f, 325.1f, 249.7f, 0.2312f, 0.9172f},
-                             NamedIntrinsics{"FR3_office", 535.4f, 539.2f, 320.1f, 247.6f, 0.0f, 0.0f},
-                             NamedIntrinsics{"my_scan", 525.0f, 525.0f, 319.5f, 239.5f, 0.0f, 0.0f}),
-                         [](const ::testing::TestParamInfo<NamedIntrinsics>& p) { return std::string(p.param.dir_name); });
+INSTANTIATE_TEST_SUITE_P(
+    Sequences, TumIntrinsicsByName,
+    ::testing::Values(NamedIntrinsics{"rgbd_dataset_freiburg1_rpy", 517.3f, 516.5f, 318.6f, 255.3f, 0.2624f, 1.1633f},
+                      NamedIntrinsics{"tum_fr1_desk", 517.3f, 516.5f, 318.6f, 255.3f, 0.2624f, 1.1633f},
+                      NamedIntrinsics{"rgbd_dataset_freiburg2_xyz", 520.9f, 521.0f, 325.1f, 249.7f, 0.2312f, 0.9172f},
+                      NamedIntrinsics{"FR3_office", 535.4f, 539.2f, 320.1f, 247.6f, 0.0f, 0.0f},
+                      NamedIntrinsics{"my_scan", 525.0f, 525.0f, 319.5f, 239.5f, 0.0f, 0.0f}),
+    [](const ::testing::TestParamInfo<NamedIntrinsics>& p) { return std::string(p.param.dir_name); });
 
 TEST_F(TumReplayTest, IntrinsicsFileOverridesTheName) {
   const fs::path dir = make("tum_fr1_override", 1);
@@ -345,8 +345,8 @@ TEST_F(TumReplayTest, MalformedIntrinsicsFileIsCorrupt) {
   const fs::path dir = make("badk", 1);
   const fs::path file = dir / "camera-intrinsics.txt";
   TumDepthSensor sensor;
-  for (const char* bad : {"600 0 310\n0 601 242\n0 0\n", "600 0 310\n0 six 242\n0 0 1\n", "-600 0 310\n0 601 242\n0 0 1\n",
-                          "600 0 310\n0 601 242\n0 0 2\n"}) {
+  for (const char* bad : {"600 0 310\n0 601 242\n0 0\n", "600 0 310\n0 six 242\n0 0 1\n",
+                          "-600 0 310\n0 601 242\n0 0 1\n", "600 0 310\n0 601 242\n0 0 2\n"}) {
     testing::write_text(file, bad);
     const Status s = sensor.open(uri(dir));
     EXPECT_EQ(s.code(), StatusCode::corrupt_data) << bad;

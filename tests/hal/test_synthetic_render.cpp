@@ -160,7 +160,8 @@ TEST(SyntheticRender, QuantiseSnapsDepthToTheNearestEighthPixelDisparity) {
 // is a b f / (k / 8) level (to the millimetre), so the step grows with z^2 as a Kinect's does.
 TEST(SyntheticRender, QuantisedDepthsLieOnDisparityLevels) {
   SyntheticScene scene;
-  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(-60.0 * std::numbers::pi / 180.0, Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Matrix3d tilt =
+      Eigen::AngleAxisd(-60.0 * std::numbers::pi / 180.0, Vector3d::UnitX()).toRotationMatrix();
   ASSERT_TRUE(scene.add_box(pose_at({0.0, 0.0, 1.6}, tilt), {3.0, 3.0, 0.01}).is_ok());
   for (const bool axial : {false, true}) {
     NoiseOptions noise = NoiseOptions::none();
@@ -202,7 +203,8 @@ TEST(SyntheticRender, GrazingAnglesDropOut) {
     for (int u = 0; u < r.exact.width(); ++u) {
       const SurfaceSample s = r.exact.at(u, v);
       if (s.depth_m <= 0.0f) continue;
-      const double angle_deg = std::acos(std::min(1.0, static_cast<double>(s.cos_incidence))) * 180.0 / std::numbers::pi;
+      const double angle_deg =
+          std::acos(std::min(1.0, static_cast<double>(s.cos_incidence))) * 180.0 / std::numbers::pi;
       if (angle_deg > noise.max_incidence_deg + 0.5) {
         EXPECT_EQ(r.depth_mm.at(u, v), 0) << u << "," << v << " at " << angle_deg << " deg";
         ++dropped;

@@ -28,9 +28,7 @@ SyntheticScene built_in(std::string_view name) {
   return scene;
 }
 
-double rotation_deg(const pipe::Pose& T) {
-  return Eigen::AngleAxisd(T.linear()).angle() * 180.0 / std::numbers::pi;
-}
+double rotation_deg(const pipe::Pose& T) { return Eigen::AngleAxisd(T.linear()).angle() * 180.0 / std::numbers::pi; }
 
 TEST(SyntheticScene, SignedDistanceOfEachPrimitiveMatchesClosedForm) {
   const Vector3d offset(0.3, -0.2, 1.0);
@@ -50,8 +48,8 @@ TEST(SyntheticScene, SignedDistanceOfEachPrimitiveMatchesClosedForm) {
   EXPECT_NEAR(sphere.signed_distance(offset + Vector3d(0.0, 0.0, -0.75)), 0.5, 1e-12);
   EXPECT_NEAR(sphere.signed_distance(offset), -0.25, 1e-12);
 
-  EXPECT_NEAR(cylinder.signed_distance(offset + Vector3d(0.0, 0.4, 0.0)), 0.3, 1e-12);   // side
-  EXPECT_NEAR(cylinder.signed_distance(offset + Vector3d(0.5, 0.0, 0.0)), 0.3, 1e-12);   // past the cap
+  EXPECT_NEAR(cylinder.signed_distance(offset + Vector3d(0.0, 0.4, 0.0)), 0.3, 1e-12);  // side
+  EXPECT_NEAR(cylinder.signed_distance(offset + Vector3d(0.5, 0.0, 0.0)), 0.3, 1e-12);  // past the cap
   EXPECT_NEAR(cylinder.signed_distance(offset + Vector3d(0.5, 0.4, 0.0)), std::hypot(0.3, 0.3), 1e-12);
   EXPECT_NEAR(cylinder.signed_distance(offset + Vector3d(0.15, 0.0, 0.05)), -0.05, 1e-12);
 
@@ -152,7 +150,8 @@ TEST(SyntheticScene, InsideObjectsIsNegativeAndCamerasAreOutside) {
   EXPECT_NEAR(turntable.signed_distance(turntable.T_world_from_scene() * Vector3d(0.015, 0.0, 0.32)), -0.068, 1e-12);
   for (const SyntheticScene* scene : {&tabletop, &turntable}) {
     for (std::size_t i = 0; i < scene->frame_count(); i += 7) {
-      EXPECT_GT(scene->signed_distance(scene->T_world_from_cam(i).translation()), 0.3) << scene->name() << " frame " << i;
+      EXPECT_GT(scene->signed_distance(scene->T_world_from_cam(i).translation()), 0.3)
+          << scene->name() << " frame " << i;
     }
   }
 }

@@ -22,12 +22,11 @@ TEST(UsbKnownDevices, TableHoldsTheDepthCamerasWeSupport) {
     const char* backend;
   };
   const Expected expected[] = {
-      {0x1d27, 0x0600, Role::camera, "openni2"},  // Xtion PRO / Carmine 1.08
-      {0x1d27, 0x0601, Role::camera, "openni2"},  // Xtion PRO LIVE
-      {0x1d27, 0x0609, Role::camera, "openni2"},  // Carmine 1.09
+      {0x1d27, 0x0600, Role::camera, "openni2"},   // Xtion PRO / Carmine 1.08
+      {0x1d27, 0x0601, Role::camera, "openni2"},   // Xtion PRO LIVE
+      {0x1d27, 0x0609, Role::camera, "openni2"},   // Carmine 1.09
       {0x045e, 0x02ae, Role::camera, "freenect"},  // Kinect v1 camera
-      {0x045e, 0x02b0, Role::motor, "freenect"},
-      {0x045e, 0x02ad, Role::audio, "freenect"},
+      {0x045e, 0x02b0, Role::motor, "freenect"},  {0x045e, 0x02ad, Role::audio, "freenect"},
   };
   for (const Expected& e : expected) {
     const KnownDevice* d = find_known(e.vid, e.pid);

@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -348,7 +348,8 @@ TEST_F(V4l2Streaming, EnumerateOffersOnlyNodesWithADepthFormat) {
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / "sf_v4l2_enumerate";
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
-  for (const char* name : {"video0", "video1", "video2", "video10", "videoX", "vbi0"}) std::ofstream(dir / name).put('\n');
+  for (const char* name : {"video0", "video1", "video2", "video10", "videoX", "vbi0"})
+    std::ofstream(dir / name).put('\n');
   FakeV4l2Device::Node webcam;
   webcam.formats = {FakeFormat{V4L2_PIX_FMT_YUYV}};
   fake->add_node((dir / "video0").string(), webcam);
@@ -382,7 +383,8 @@ TEST(V4l2Real, EnumerateRunsOnTheRealDevicesAndSaysWhatItFound) {
     EXPECT_TRUE(found.empty());
   }
   if (found.empty())
-    std::printf("no V4L2 depth camera on this machine (%s)\n", any_node ? "video nodes without depth" : "no /dev/video*");
+    std::printf("no V4L2 depth camera on this machine (%s)\n",
+                any_node ? "video nodes without depth" : "no /dev/video*");
   for (const SensorInfo& info : found) EXPECT_EQ(info.uri.rfind("v4l2:/dev/video", 0), 0u) << info.uri;
 }
 

@@ -36,7 +36,7 @@ TEST(WedgeWatchdog, NoFramesForTheLimitMeansReset) {
   WedgeWatchdog dog(policy());
   dog.start(1000);
   dog.frame_arrived(1500);
-  EXPECT_EQ(dog.poll(3499), Action::none);  // 1999 ms of silence
+  EXPECT_EQ(dog.poll(3499), Action::none);   // 1999 ms of silence
   EXPECT_EQ(dog.poll(3500), Action::reset);  // 2000 ms
   EXPECT_EQ(dog.resets(), 1);
   EXPECT_EQ(dog.poll(3501), Action::none);  // the reset gets its own time to work

@@ -64,7 +64,7 @@ class FakeV4l2Device : public V4l2Device {
   std::uint32_t requested_buffers = 0;
   int munmaps = 0;
   int closes = 0;
-  int s_parm_errno = 0;  // nonzero: S_PARM fails with it
+  int s_parm_errno = 0;           // nonzero: S_PARM fails with it
   bool spurious_wakeups = false;  // poll always says ready, DQBUF always says EAGAIN
   int dqbuf_calls = 0;
   bool streaming = false;
@@ -163,7 +163,8 @@ class FakeV4l2Device : public V4l2Device {
         if (!f) f = &open_node_->formats.front();  // drivers adjust rather than refuse
         bool size_ok = false;
         for (const auto& [w, h] : f->sizes)
-          size_ok = size_ok || (static_cast<int>(fmt->fmt.pix.width) == w && static_cast<int>(fmt->fmt.pix.height) == h);
+          size_ok =
+              size_ok || (static_cast<int>(fmt->fmt.pix.width) == w && static_cast<int>(fmt->fmt.pix.height) == h);
         if (!size_ok) {
           fmt->fmt.pix.width = static_cast<std::uint32_t>(f->sizes.front().first);
           fmt->fmt.pix.height = static_cast<std::uint32_t>(f->sizes.front().second);
@@ -213,8 +214,14 @@ class FakeV4l2Device : public V4l2Device {
         return 0;
       }
       case VIDIOC_DQBUF: return dqbuf(*static_cast<v4l2_buffer*>(arg));
-      case VIDIOC_STREAMON: calls.push_back("STREAMON"); streaming = true; return 0;
-      case VIDIOC_STREAMOFF: calls.push_back("STREAMOFF"); streaming = false; return 0;
+      case VIDIOC_STREAMON:
+        calls.push_back("STREAMON");
+        streaming = true;
+        return 0;
+      case VIDIOC_STREAMOFF:
+        calls.push_back("STREAMOFF");
+        streaming = false;
+        return 0;
       default: return fail(ENOTTY);
     }
   }
@@ -238,8 +245,14 @@ class FakeV4l2Device : public V4l2Device {
     FakeEvent& e = events_.front();
     switch (e.kind) {
       case FakeEvent::dq_eagain: events_.pop_front(); return fail(EAGAIN);
-      case FakeEvent::dq_enodev: events_.pop_front(); gone_ = true; return fail(ENODEV);
-      case FakeEvent::dq_eio_gone: events_.pop_front(); gone_ = true; return fail(EIO);
+      case FakeEvent::dq_enodev:
+        events_.pop_front();
+        gone_ = true;
+        return fail(ENODEV);
+      case FakeEvent::dq_eio_gone:
+        events_.pop_front();
+        gone_ = true;
+        return fail(EIO);
       case FakeEvent::frame: break;
       default: return fail(EAGAIN);
     }
@@ -249,7 +262,8 @@ class FakeV4l2Device : public V4l2Device {
     std::vector<std::uint8_t>& buf = buffers_[index];
     std::memcpy(buf.data(), e.bytes.data(), std::min(buf.size(), e.bytes.size()));
     b.index = index;
-    b.bytesused = static_cast<std::uint32_t>(e.bytesused >= 0 ? e.bytesused : static_cast<std::int64_t>(e.bytes.size()));
+    b.bytesused =
+        static_cast<std::uint32_t>(e.bytesused >= 0 ? e.bytesused : static_cast<std::int64_t>(e.bytes.size()));
     b.flags = e.flags;
     b.sequence = e.sequence;
     b.timestamp.tv_sec = e.timestamp_us / 1000000;

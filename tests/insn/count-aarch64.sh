@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Instructions per frame of the aarch64 pipeline, counted exactly under qemu-aarch64 with
-# ../shared/tools/qemu-insn (README "Benchmarks"): frames 2-11 of the TUM clip (the first two
+# ../shared/tools/qemu-insn (docs/performance.md): frames 2-11 of the TUM clip (the first two
 # start the model), for the fixed engine's NEON path, its scalar path and the float reference.
 # usage: tests/insn/count-aarch64.sh [TUM_DIR]     (needs the aarch64 build: cmake --preset aarch64)
 # SCANFORGE_INSN_KERNELS=1: fixed-neon's preprocessing and tracking kernels one by one too

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Where the aarch64 pipeline's instructions go, by function: sf_insn_per_frame on the clip under
 # qemu-aarch64 with tests/insn/hotblocks.c, each block's instructions summed into the function
-# that holds it (aarch64 binutils' addr2line), per frame. A profile, not a figure for the README:
+# that holds it (aarch64 binutils' addr2line), per frame. A profile, not a figure for docs/performance.md:
 # count-aarch64.sh gives the exact per-frame and per-stage counts.
 # usage: tests/insn/hot-aarch64.sh [ENGINE=fixed] [FRAMES=12] [TOP=25]
 set -euo pipefail

@@ -133,7 +133,8 @@ int count_kernels(const sf::hal::DepthFrame& previous, const sf::hal::DepthFrame
   for (int level = 0; level < MapPyramid::kLevels; ++level) {
     const SurfaceMaps& model = live_previous.levels[level];
     const IcpModelView view{model.vertices.data(), model.normals.data(), model.width(), model.height()};
-    const IcpStep step = make_icp_step(r.T_volume_from_cam, Pose::Identity(), level_intrinsics(K, level), view, config.icp);
+    const IcpStep step =
+        make_icp_step(r.T_volume_from_cam, Pose::Identity(), level_intrinsics(K, level), view, config.icp);
     inliers += icp_reduce_f32(path, icp.points(level), view, step, true).inliers;
     mark_kernel(12 + level, kLevelNames[level]);
   }
@@ -201,9 +202,9 @@ int main(int argc, char** argv) {
   }
   const char* kernels = std::getenv("SCANFORGE_INSN_KERNELS");
   if (kernels != nullptr && *kernels == '1' && config.kernels == sf::pipe::KernelEngine::fixed && frames >= 2) {
-    const int status = count_kernels(loaded[static_cast<std::size_t>(frames - 2)],
-                                     loaded[static_cast<std::size_t>(frames - 1)], K,
-                                     pipeline.compute_intrinsics(), config);
+    const int status =
+        count_kernels(loaded[static_cast<std::size_t>(frames - 2)], loaded[static_cast<std::size_t>(frames - 1)], K,
+                      pipeline.compute_intrinsics(), config);
     if (status != 0) return status;
   }
   const double total = preprocess + track + integrate + raycast;

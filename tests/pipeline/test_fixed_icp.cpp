@@ -60,7 +60,8 @@ void model_maps_from_live(const MapPyramid& live, const Pose& T_volume_from_cam,
       model.levels[0].vertices.at(x, y) = ok ? Eigen::Vector3f(R * v + t) : invalid_point();
       model.levels[0].normals.at(x, y) = ok ? Eigen::Vector3f(R * n) : invalid_point();
     }
-  for (int level = 1; level < MapPyramid::kLevels; ++level) downsample_maps(model.levels[level - 1], model.levels[level]);
+  for (int level = 1; level < MapPyramid::kLevels; ++level)
+    downsample_maps(model.levels[level - 1], model.levels[level]);
 }
 
 struct SceneMaps {
@@ -84,7 +85,8 @@ struct SceneMaps {
 // Both trackers on the same input; the fast one on every path this CPU has. Returns the
 // reference's result.
 TrackResult expect_parity(const MapPyramid& live, const MapPyramid& model, const Intrinsics& K, const Pose& T_model,
-                   const Pose& guess, const IcpConfig& config, double max_translation_m, double max_rotation_deg) {
+                          const Pose& guess, const IcpConfig& config, double max_translation_m,
+                          double max_rotation_deg) {
   const TrackResult ref = track(live, model, K, T_model, guess, config);
   IcpFast fast;
   fast.init(live.levels[0].width(), live.levels[0].height());
@@ -201,7 +203,8 @@ struct EdgeCases {
     for (int y = 0; y < kHeight; ++y)
       for (int x = 0; x < kWidth; ++x) {
         const float z = (x + y) % 5 == 0 ? 10.0f : 1.0f + 0.1f * static_cast<float>(x % 7);
-        vertices.emplace_back((static_cast<float>(x) - step.cx) * z / step.fx, (static_cast<float>(y) - step.cy) * z / step.fy, z);
+        vertices.emplace_back((static_cast<float>(x) - step.cx) * z / step.fx,
+                              (static_cast<float>(y) - step.cy) * z / step.fy, z);
         normals.push_back(Eigen::Vector3f(0.3f * unit(rng), 0.3f * unit(rng), -1.0f).normalized());
         if ((x * 7 + y * 3) % 11 == 0) vertices.back().x() = std::numeric_limits<float>::quiet_NaN();
         if ((x * 5 + y) % 13 == 0 && x + 1 < kWidth) normals.back().x() = std::numeric_limits<float>::quiet_NaN();
@@ -463,7 +466,8 @@ TEST(FixedIcp, IsLostForTheSameReasonsAsTheFloatReference) {
     s.scene.planes[1] = s.scene.planes[0];
     s.scene.planes[2] = s.scene.planes[0];
     s.make(Pose::Identity(), testing::small_motion(0.5, {0, 1, 0}, {0.01, 0, 0}));
-    const TrackResult ref = expect_parity(s.live, s.model, s.K, Pose::Identity(), Pose::Identity(), IcpConfig{}, 1e-4, 0.01);
+    const TrackResult ref =
+        expect_parity(s.live, s.model, s.K, Pose::Identity(), Pose::Identity(), IcpConfig{}, 1e-4, 0.01);
     EXPECT_EQ(ref.state, TrackingState::lost);
   }
   {  // an implausible jump and a strict residual
@@ -483,7 +487,8 @@ TEST(FixedIcp, RefusesAFrameLargerThanItsScratch) {
   s.make(Pose::Identity(), Pose::Identity());
   IcpFast fast;
   fast.init(s.K.width / 2, s.K.height / 2);
-  const TrackResult r = fast.track(s.live, s.model, s.K, Pose::Identity(), Pose::Identity(), IcpConfig{}, SimdPath::scalar);
+  const TrackResult r =
+      fast.track(s.live, s.model, s.K, Pose::Identity(), Pose::Identity(), IcpConfig{}, SimdPath::scalar);
   EXPECT_EQ(r.state, TrackingState::lost);
   EXPECT_NE(std::string(r.reason).find("init"), std::string::npos);
 }
@@ -504,9 +509,10 @@ TEST(FixedIcp, EveryPathPacksTheSameLivePoints) {
       for (SurfaceMaps& maps : live.levels)
         for (std::size_t p = 0; p < maps.vertices.size(); ++p) {
           const float z = depth(rng);
-          maps.vertices.data()[p] = chance(rng) < hole_rate ? invalid_point() : Eigen::Vector3f(z * unit(rng), z * unit(rng), z);
-          maps.normals.data()[p] = chance(rng) < hole_rate ? invalid_point()
-                                                           : Eigen::Vector3f(unit(rng), unit(rng), -1.0f).normalized();
+          maps.vertices.data()[p] =
+              chance(rng) < hole_rate ? invalid_point() : Eigen::Vector3f(z * unit(rng), z * unit(rng), z);
+          maps.normals.data()[p] =
+              chance(rng) < hole_rate ? invalid_point() : Eigen::Vector3f(unit(rng), unit(rng), -1.0f).normalized();
         }
       for (bool weight_by_depth : {true, false}) {
         IcpConfig config;
@@ -587,8 +593,8 @@ SurfaceMaps edge_fine_maps(int coarse_width, int coarse_height, unsigned seed) {
         case 0: v.x() = std::numeric_limits<float>::quiet_NaN(); break;
         case 1: n.x() = std::numeric_limits<float>::quiet_NaN(); break;
         case 2: v.z() += std::nextafter(0.05f, unit(rng) > 0 ? 1.0f : 0.0f); break;  // at the spread
-        case 3: v.z() += 0.3f; break;                                                 // a depth edge
-        case 4: n = (x % 2 == 0 ? 1.0f : -1.0f) * Eigen::Vector3f(0, 0, 1); break;    // normals cancel
+        case 3: v.z() += 0.3f; break;                                                // a depth edge
+        case 4: n = (x % 2 == 0 ? 1.0f : -1.0f) * Eigen::Vector3f(0, 0, 1); break;   // normals cancel
         default: break;
       }
       if ((x / 2 + y / 2) % 5 == 0) v.x() = std::numeric_limits<float>::quiet_NaN();  // a blank block
@@ -632,7 +638,8 @@ TEST(FixedIcp, DownsampleEqualsTheReferenceOnAnAnalyticModel) {
     SurfaceMaps got;
     got.init(fine.width() / 2, fine.height() / 2);
     downsample_maps_f32(fine, got, best_simd_path(false));
-    EXPECT_LE(count_differences(got, s.model.levels[level], kReferenceTolerance), kReferenceTolerance > 0 ? got.width() : 0)
+    EXPECT_LE(count_differences(got, s.model.levels[level], kReferenceTolerance),
+              kReferenceTolerance > 0 ? got.width() : 0)
         << "level " << level;
   }
 }
@@ -698,7 +705,8 @@ bool read_clip_frames(const PngLib& png, int first, int count, std::vector<Image
     Image<float> depth(320, 240, 0.0f);
     for (int y = 0; y < 240; ++y)
       for (int x = 0; x < 320; ++x) {
-        const float z = static_cast<float>(raw[static_cast<std::size_t>(2 * y) * 640 + static_cast<std::size_t>(2 * x)]) / 5000.0f;
+        const float z =
+            static_cast<float>(raw[static_cast<std::size_t>(2 * y) * 640 + static_cast<std::size_t>(2 * x)]) / 5000.0f;
         depth.at(x, y) = z > 0.4f && z < 4.0f ? z : 0.0f;
       }
     frames.push_back(std::move(depth));

@@ -275,9 +275,8 @@ TEST(FixedIntegrate, ScanBrickMatchesTheVoxelsOnSaturationInputs) {
                   saturated = saturated && w == 64 && s == 32767;
                 }
             const BrickGrid::BrickState state = BrickGrid::scan_brick(volume, bx, by, bz);
-            const std::string where = "nx " + std::to_string(nx) + " pattern " + std::to_string(pattern) +
-                                      " brick " + std::to_string(bx) + "," + std::to_string(by) + "," +
-                                      std::to_string(bz);
+            const std::string where = "nx " + std::to_string(nx) + " pattern " + std::to_string(pattern) + " brick " +
+                                      std::to_string(bx) + "," + std::to_string(by) + "," + std::to_string(bz);
             ASSERT_EQ(state.observed, observed) << where;
             ASSERT_EQ(state.min_sdf_raw, lowest) << where;
             ASSERT_EQ((state.negative & BrickGrid::kWhole) != 0, negative) << where;
@@ -300,10 +299,9 @@ TEST_P(FixedIntegratePath, MatchesScalarBitForBitAtRowLengthsAroundTheVectorWidt
       int changed = 0;
       for (int f = 0; f < 3; ++f) {
         scalar.frame(f, depth);
-        tsdf_integrate_q15(scalar.volume, scalar.bricks, depth.view(), scalar.K, scalar.pose(f), kMinDepthM,
-                           kMaxDepthM, SimdPath::scalar);
-        tsdf_integrate_q15(simd.volume, simd.bricks, depth.view(), simd.K, simd.pose(f), kMinDepthM, kMaxDepthM,
-                           path);
+        tsdf_integrate_q15(scalar.volume, scalar.bricks, depth.view(), scalar.K, scalar.pose(f), kMinDepthM, kMaxDepthM,
+                           SimdPath::scalar);
+        tsdf_integrate_q15(simd.volume, simd.bricks, depth.view(), simd.K, simd.pose(f), kMinDepthM, kMaxDepthM, path);
       }
       SaturationCase untouched(nx, 80, max_weight);
       for (std::size_t i = 0; i < scalar.volume.voxel_count(); ++i)

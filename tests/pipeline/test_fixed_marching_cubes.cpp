@@ -18,7 +18,8 @@ namespace {
 void expect_same_mesh(const Mesh& reference, const Mesh& fixed, float voxel_m, const std::string& what) {
   ASSERT_EQ(reference.triangles.size(), fixed.triangles.size()) << what;
   ASSERT_EQ(reference.vertices.size(), fixed.vertices.size()) << what;
-  for (std::size_t t = 0; t < reference.triangles.size(); ++t) ASSERT_EQ(reference.triangles[t], fixed.triangles[t]) << what;
+  for (std::size_t t = 0; t < reference.triangles.size(); ++t)
+    ASSERT_EQ(reference.triangles[t], fixed.triangles[t]) << what;
   for (std::size_t i = 0; i < reference.vertices.size(); ++i) {
     ASSERT_LT((reference.vertices[i] - fixed.vertices[i]).norm(), 1e-4f * voxel_m) << what << " vertex " << i;
     ASSERT_GT(reference.normals[i].dot(fixed.normals[i]), 0.99999f) << what << " normal " << i;
@@ -71,7 +72,8 @@ TEST(FixedMarchingCubes, EmptyAndUnobservedVolumesGiveNoMesh) {
   EXPECT_TRUE(mesh.vertices.empty());
   EXPECT_TRUE(mesh.triangles.empty());
   // Negative but unobserved: still nothing.
-  for (std::size_t i = 0; i < volume.voxel_count(); ++i) volume.sdf_data()[i] = static_cast<std::int16_t>(i % 2 ? -100 : 100);
+  for (std::size_t i = 0; i < volume.voxel_count(); ++i)
+    volume.sdf_data()[i] = static_cast<std::int16_t>(i % 2 ? -100 : 100);
   extract_mesh_q15(volume, mesh);
   EXPECT_TRUE(mesh.triangles.empty());
 }

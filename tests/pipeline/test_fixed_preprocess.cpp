@@ -79,8 +79,8 @@ BilateralU16Tables default_tables() {
   const PreprocessConfig c;
   BilateralU16Tables t;
   std::string error;
-  EXPECT_TRUE(init_bilateral_u16_tables(c.bilateral_radius, c.bilateral_sigma_space_px, c.bilateral_sigma_depth_m, t,
-                                        &error))
+  EXPECT_TRUE(
+      init_bilateral_u16_tables(c.bilateral_radius, c.bilateral_sigma_space_px, c.bilateral_sigma_depth_m, t, &error))
       << error;
   return t;
 }
@@ -125,7 +125,7 @@ TEST(FixedBilateralTables, WideSigmasGetACoarserStepAndAWeightShiftThatKeepsSums
   EXPECT_LE(t.range_shift, kMaxBilateralRangeShift);
   // Entries are the fixedpoint LUT helper's Q1_15 weights as Q0.8, rounded.
   const fx::RangeWeightLut<kBilateralRangeLutSize> lut(1.0 * 1000.0 * kFilteredUnitsPerMm,
-                                                        std::ldexp(1.0, t.range_shift));
+                                                       std::ldexp(1.0, t.range_shift));
   for (const int d : {0, 1, 7, 100, 4000, 12345, 30000, 65535})
     EXPECT_EQ(t.range[static_cast<std::size_t>(bilateral_range_index(d, t))], (lut.weight_raw(d) * 255 + 16383) / 32767)
         << d;
@@ -466,8 +466,8 @@ void init_both(Both& both, const PreprocessConfig& config, const Intrinsics* len
 }
 
 // depth_mm() to the float depth_m() within half a millimetre, filtered() to filtered_m() within a
-// quarter millimetre for 98% of pixels (see the bilateral test above); validity equal but for blocks with a pair on the 3 sigma
-// threshold (a few in a thousand).
+// quarter millimetre for 98% of pixels (see the bilateral test above); validity equal but for blocks with a pair on the
+// 3 sigma threshold (a few in a thousand).
 void expect_like_reference(const Both& both, const char* what) {
   const Image<float>& ref_depth = both.reference.depth_m();
   const Image<float>& ref_filtered = both.reference.filtered_m();

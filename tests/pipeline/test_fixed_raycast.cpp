@@ -41,8 +41,8 @@ bool neighbours_hit(const SurfaceMaps& reference, int u, int v, bool flat) {
     return false;
   const Eigen::Vector3f& n = reference.normals.at(u, v);
   if (!is_valid(n)) return false;
-  for (const auto& [du, dv] : {std::pair{-kSpacing, 0}, std::pair{kSpacing, 0}, std::pair{0, -kSpacing},
-                               std::pair{0, kSpacing}}) {
+  for (const auto& [du, dv] :
+       {std::pair{-kSpacing, 0}, std::pair{kSpacing, 0}, std::pair{0, -kSpacing}, std::pair{0, kSpacing}}) {
     const Eigen::Vector3f& m = reference.normals.at(u + du, v + dv);
     if (!is_valid(m) || (flat && n.dot(m) < std::cos(5.0f * static_cast<float>(M_PI) / 180.0f))) return false;
   }
@@ -59,7 +59,8 @@ void compare(const SurfaceMaps& reference, const SurfaceMaps& fixed, Agreement& 
       if (r && f) {
         ++a.both;
         a.distance_mm.push_back(1000.0 * (reference.vertices.at(u, v) - fixed.vertices.at(u, v)).norm());
-        const double c = std::clamp(static_cast<double>(reference.normals.at(u, v).dot(fixed.normals.at(u, v))), -1.0, 1.0);
+        const double c =
+            std::clamp(static_cast<double>(reference.normals.at(u, v).dot(fixed.normals.at(u, v))), -1.0, 1.0);
         a.angle_deg.push_back(std::acos(c) * 180.0 / M_PI);
         if (neighbours_hit(reference, u, v, true)) a.smooth_angle_deg.push_back(a.angle_deg.back());
         EXPECT_NEAR(fixed.normals.at(u, v).norm(), 1.0f, 1e-5f);
@@ -104,8 +105,9 @@ int identical_hits(const SurfaceMaps& a, const SurfaceMaps& b, const std::string
   for (std::size_t i = 0; i < a.vertices.size(); ++i) {
     const bool valid = is_valid(a.vertices.data()[i]);
     hits += valid ? 1 : 0;
-    const bool same = valid == is_valid(b.vertices.data()[i]) &&
-                      (!valid || (a.vertices.data()[i] == b.vertices.data()[i] && a.normals.data()[i] == b.normals.data()[i]));
+    const bool same =
+        valid == is_valid(b.vertices.data()[i]) &&
+        (!valid || (a.vertices.data()[i] == b.vertices.data()[i] && a.normals.data()[i] == b.normals.data()[i]));
     if (!same) {
       ADD_FAILURE() << what << ": pixel " << i << " differs";
       return -1;
@@ -225,14 +227,15 @@ TEST(FixedRaycast, AHintWindowWithoutSurfaceIsAMiss) {
   model.render(2, mm, m);
   DepthImage near_mm(mm.width(), mm.height(), 0);
   for (std::size_t i = 0; i < mm.size(); ++i)  // well in front of the surface, past the near limit
-    if (mm.data()[i] != 0) near_mm.data()[i] = static_cast<std::uint16_t>(std::max(1000.0f * kMinDepthM, 0.4f * mm.data()[i]));
+    if (mm.data()[i] != 0)
+      near_mm.data()[i] = static_cast<std::uint16_t>(std::max(1000.0f * kMinDepthM, 0.4f * mm.data()[i]));
   const Pose T = model.T_volume_from_cam(2);
   const RayDepthHint hint{near_mm.view(), 0.001f};
   // Without the tile depth bound, which would clip these windows away before any march.
   raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, plain, SimdPath::scalar, nullptr,
               false);
-  const RaycastQ15Stats stats = raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{},
-                                            hinted, SimdPath::scalar, &hint, false);
+  const RaycastQ15Stats stats = raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, hinted,
+                                            SimdPath::scalar, &hint, false);
   EXPECT_GT(stats.hinted, 1000);
   int plain_hits = 0, hinted_hits = 0;
   for (std::size_t i = 0; i < plain.vertices.size(); ++i) {
@@ -316,8 +319,8 @@ TEST(FixedRaycast, TheTileDepthBoundMovesHitsOnlyWithinTheMarchsStep) {
   }
   const double voxel_mm = 1000.0 * fused.volume.voxel_size().x();
   EXPECT_GT(a.both, 10000u);
-  EXPECT_LE(a.only_reference + a.only_fixed, a.both / 1000) << "only unbounded " << a.only_reference
-                                                             << ", only bounded " << a.only_fixed;
+  EXPECT_LE(a.only_reference + a.only_fixed, a.both / 1000)
+      << "only unbounded " << a.only_reference << ", only bounded " << a.only_fixed;
   EXPECT_LT(testing::percentile(a.distance_mm, 0.99), 0.25 * voxel_mm);
 
   Pose away = model.T_volume_from_cam(0);
@@ -366,7 +369,8 @@ TEST(FixedRaycast, SaturatedVolumeOfFreeSpaceHitsNothingAndASignFlipIsFound) {
       for (int x = 0; x < 64; ++x) volume.sdf_raw(x, y, z) = -32767;
   bricks.rebuild(volume);
   raycast_q15(volume, bricks, model.K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, maps, SimdPath::scalar);
-  const float surface_z = (static_cast<float>(slab) - 0.5f + 0.5f) * volume.voxel_size().z();  // between centres 39 and 40
+  const float surface_z =
+      (static_cast<float>(slab) - 0.5f + 0.5f) * volume.voxel_size().z();  // between centres 39 and 40
   const Eigen::Vector3f& centre = maps.vertices.at(model.K.width / 2, model.K.height / 2);
   ASSERT_TRUE(is_valid(centre));
   EXPECT_NEAR(centre.z(), surface_z, 1e-3f);
@@ -382,8 +386,8 @@ TEST(FixedRaycast, NormalsComeFromTheVerticesTwoPixelsApartAndAVertexWithoutOneI
   const CornerModel& model = fused.model;
   SurfaceMaps maps;
   maps.init(model.K.width, model.K.height);
-  raycast_q15(fused.volume, fused.bricks, model.K, model.T_volume_from_cam(2), kMinDepthM, kMaxDepthM,
-              RaycastConfig{}, maps, SimdPath::scalar);
+  raycast_q15(fused.volume, fused.bricks, model.K, model.T_volume_from_cam(2), kMinDepthM, kMaxDepthM, RaycastConfig{},
+              maps, SimdPath::scalar);
   const int w = model.K.width, h = model.K.height;
   int checked = 0;
   for (int v = 0; v < h; ++v)
@@ -417,8 +421,8 @@ PathPair raycast_scalar_and(SimdPath path, const TsdfVolume& volume, const Brick
   PathPair out;
   out.scalar.init(K.width, K.height);
   out.simd.init(K.width, K.height);
-  out.scalar_stats = raycast_q15(volume, bricks, K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, out.scalar,
-                                 SimdPath::scalar, hint);
+  out.scalar_stats =
+      raycast_q15(volume, bricks, K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, out.scalar, SimdPath::scalar, hint);
   out.simd_stats = raycast_q15(volume, bricks, K, T, kMinDepthM, kMaxDepthM, RaycastConfig{}, out.simd, path, hint);
   return out;
 }
@@ -532,8 +536,7 @@ TEST_P(FixedRaycastPath, MatchesScalarWithHintsHolesAndUnobservedCorners) {
   EXPECT_EQ(got.bounded_out, want.bounded_out);
 }
 
-INSTANTIATE_TEST_SUITE_P(Paths, FixedRaycastPath,
-                         ::testing::Values(SimdPath::sse41, SimdPath::avx2, SimdPath::neon),
+INSTANTIATE_TEST_SUITE_P(Paths, FixedRaycastPath, ::testing::Values(SimdPath::sse41, SimdPath::avx2, SimdPath::neon),
                          [](const ::testing::TestParamInfo<SimdPath>& p) { return std::string(to_string(p.param)); });
 
 }  // namespace

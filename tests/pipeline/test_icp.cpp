@@ -42,7 +42,8 @@ struct IcpFixture {
         model.levels[0].vertices.at(x, y) = is_valid(v) && is_valid(n) ? Eigen::Vector3f(R * v + t) : invalid_point();
         model.levels[0].normals.at(x, y) = is_valid(v) && is_valid(n) ? Eigen::Vector3f(R * n) : invalid_point();
       }
-    for (int level = 1; level < MapPyramid::kLevels; ++level) downsample_maps(model.levels[level - 1], model.levels[level]);
+    for (int level = 1; level < MapPyramid::kLevels; ++level)
+      downsample_maps(model.levels[level - 1], model.levels[level]);
   }
 };
 
@@ -86,7 +87,8 @@ TEST(Icp, IsLostWhenTheLiveFrameShowsSomethingElse) {
   ASSERT_TRUE(pyramid.init(f.K.width, f.K.height));
   ASSERT_TRUE(build_pyramid(depth.view(), 0.03f, pyramid));
   for (int level = 0; level < MapPyramid::kLevels; ++level) {
-    compute_vertex_map(pyramid.levels[level].view(), level_intrinsics(f.K, level), f.live.levels[level].vertices.view());
+    compute_vertex_map(pyramid.levels[level].view(), level_intrinsics(f.K, level),
+                       f.live.levels[level].vertices.view());
     compute_normal_map(f.live.levels[level].vertices.view(), f.live.levels[level].normals.view());
   }
   const TrackResult r = track(f.live, f.model, f.K, Pose::Identity(), Pose::Identity(), IcpConfig{});

@@ -8,14 +8,13 @@
 #include <random>
 #include <utility>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 namespace sf::pipe {
 namespace {
 
-TsdfVolume make_volume(const Eigen::Vector3i& resolution, const Eigen::Vector3f& voxel_size_m,
-                       float truncation_m) {
+TsdfVolume make_volume(const Eigen::Vector3i& resolution, const Eigen::Vector3f& voxel_size_m, float truncation_m) {
   VolumeConfig config;
   config.resolution = resolution;
   config.size_m = resolution.cast<float>().cwiseProduct(voxel_size_m);
@@ -39,12 +38,11 @@ void fill(TsdfVolume& volume, const std::function<float(const Eigen::Vector3f&)>
 
 struct Topology {
   std::size_t edges = 0;
-  std::size_t boundary_edges = 0;        // used by one triangle
-  std::size_t overshared_edges = 0;      // used by three or more
+  std::size_t boundary_edges = 0;           // used by one triangle
+  std::size_t overshared_edges = 0;         // used by three or more
   std::size_t repeated_directed_edges = 0;  // same direction twice: inconsistent orientation
   long euler(const Mesh& m) const {
-    return static_cast<long>(m.vertices.size()) - static_cast<long>(edges) +
-           static_cast<long>(m.triangles.size());
+    return static_cast<long>(m.vertices.size()) - static_cast<long>(edges) + static_cast<long>(m.triangles.size());
   }
 };
 
@@ -82,7 +80,8 @@ constexpr float kRadius = 0.3f;
 class SphereMesh : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    static TsdfVolume volume = make_volume(Eigen::Vector3i::Constant(48), Eigen::Vector3f::Constant(kVoxel), 3 * kVoxel);
+    static TsdfVolume volume =
+        make_volume(Eigen::Vector3i::Constant(48), Eigen::Vector3f::Constant(kVoxel), 3 * kVoxel);
     fill(volume, [](const Eigen::Vector3f& p) { return (p - kCentre).norm() - kRadius; });
     extract_mesh(volume, mesh_);
   }
@@ -134,7 +133,8 @@ TEST_F(SphereMesh, EnclosesTheSphereVolume) {
   double enclosed = 0.0;
   for (const auto& t : mesh_.triangles)
     enclosed += static_cast<double>((mesh_.vertices[t[0]] - kCentre)
-                                        .dot((mesh_.vertices[t[1]] - kCentre).cross(mesh_.vertices[t[2]] - kCentre))) / 6.0;
+                                        .dot((mesh_.vertices[t[1]] - kCentre).cross(mesh_.vertices[t[2]] - kCentre))) /
+                6.0;
   const double expected = 4.0 / 3.0 * M_PI * std::pow(static_cast<double>(kRadius), 3.0);
   EXPECT_NEAR(enclosed, expected, 0.01 * expected);
 }

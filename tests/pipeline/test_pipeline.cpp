@@ -71,8 +71,7 @@ TEST(Pipeline, TheStageProbeSeesEachStageThatRunsInOrder) {
   g_stages_seen.clear();
   f.render(testing::small_motion(1.0, {0, 1, 0}, {0.01, 0, 0}));
   (void)f.pipeline.process(f.depth_mm.view());
-  EXPECT_EQ(g_stages_seen,
-            std::vector<Stage>({Stage::preprocess, Stage::track, Stage::integrate, Stage::raycast}));
+  EXPECT_EQ(g_stages_seen, std::vector<Stage>({Stage::preprocess, Stage::track, Stage::integrate, Stage::raycast}));
   f.pipeline.set_stage_probe(nullptr);
   g_stages_seen.clear();
   (void)f.pipeline.process(f.depth_mm.view());

@@ -435,7 +435,7 @@ DepthImage test_frame(int w, int h) {
     for (int x = 0; x < w; ++x) {
       int mm = (x < w / 2 ? 900 : 1600) + noise(rng);
       if ((x * 7 + y * 3) % 23 == 0) mm = 0;  // scattered holes
-      if (x == 5 && y > 4) mm = 5000;          // beyond max_depth
+      if (x == 5 && y > 4) mm = 5000;         // beyond max_depth
       frame.at(x, y) = static_cast<std::uint16_t>(mm);
     }
   return frame;
@@ -486,7 +486,7 @@ TEST(Preprocessor, RunRefusesAFrameOfTheWrongSize) {
   EXPECT_EQ(pre.filtered_m().at(3, 3), 1.0f);
   const DepthImage wrong(18, 12, 1000);
   EXPECT_FALSE(pre.run(wrong.view()));
-  EXPECT_EQ(pre.depth_m().at(3, 3), 0.0f);     // no stale data left behind
+  EXPECT_EQ(pre.depth_m().at(3, 3), 0.0f);  // no stale data left behind
   EXPECT_EQ(pre.filtered_m().at(3, 3), 0.0f);
 }
 

@@ -73,7 +73,8 @@ TEST(DepthPyramid, Level0IsACopyOfTheInputView) {
   const int w = 8, h = 6, stride = 11;
   std::vector<float> buffer(static_cast<std::size_t>(stride * h), -7.0f);
   for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) buffer[static_cast<std::size_t>(y * stride + x)] = 1.0f + 0.01f * static_cast<float>(x + 10 * y);
+    for (int x = 0; x < w; ++x)
+      buffer[static_cast<std::size_t>(y * stride + x)] = 1.0f + 0.01f * static_cast<float>(x + 10 * y);
   const ImageView<const float> view{buffer.data(), w, h, stride};
   DepthPyramid pyramid;
   ASSERT_TRUE(pyramid.init(w, h));

@@ -31,8 +31,8 @@ TEST(Voxel, EncodingRoundsAndClamps) {
   EXPECT_EQ(Voxel::from_tsdf(-1.0f), -32767);
   EXPECT_EQ(Voxel::from_tsdf(7.5f), 32767);
   EXPECT_EQ(Voxel::from_tsdf(-7.5f), -32767);
-  EXPECT_EQ(Voxel::from_tsdf(0.4f / 32767.0f), 0);   // below half a step rounds to 0
-  EXPECT_EQ(Voxel::from_tsdf(0.6f / 32767.0f), 1);   // above half a step rounds up
+  EXPECT_EQ(Voxel::from_tsdf(0.4f / 32767.0f), 0);  // below half a step rounds to 0
+  EXPECT_EQ(Voxel::from_tsdf(0.6f / 32767.0f), 1);  // above half a step rounds up
   EXPECT_EQ(Voxel::from_tsdf(-0.6f / 32767.0f), -1);
   EXPECT_NEAR(Voxel::to_tsdf(Voxel::from_tsdf(0.123456f)), 0.123456f, 0.5f / 32767.0f);
 }
@@ -138,7 +138,7 @@ TEST(Raycast, RecoversTheAnalyticSceneFromTwoViews) {
       ++compared;
     }
   ASSERT_GT(compared, f.K.width * f.K.height * 8 / 10);  // not the image border or silhouettes
-  EXPECT_LT(sum_abs / compared, 0.004);  // a fraction of a 2 cm voxel
+  EXPECT_LT(sum_abs / compared, 0.004);                  // a fraction of a 2 cm voxel
 }
 
 }  // namespace

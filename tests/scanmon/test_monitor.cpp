@@ -6,9 +6,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "encoded.hpp"
 #include "bus/channels.hpp"
 #include "bus/mesh_chunks.hpp"
+#include "encoded.hpp"
 #include "scanmon/monitor.hpp"
 
 namespace sf::scanmon {
@@ -93,8 +93,7 @@ TEST_F(MonitorTest, PrintsANewErrorOnce) {
 TEST_F(MonitorTest, MalformedMessagesAreCountedAndNamedNeverFatal) {
   Monitor monitor(meshes_into(dir_), console_);
   const std::uint8_t garbage[7] = {1, 2, 3, 4, 5, 6, 7};
-  for (const char* channel :
-       {bus::kStatusChannel, bus::kPreviewChannel, bus::kMeshChannel, bus::kCommandChannel})
+  for (const char* channel : {bus::kStatusChannel, bus::kPreviewChannel, bus::kMeshChannel, bus::kCommandChannel})
     monitor.on_message(channel, garbage, sizeof(garbage), 0);
   scanforge::mesh_chunk_t chunk{};
   chunk.file_name = "a.ply";

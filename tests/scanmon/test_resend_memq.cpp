@@ -73,7 +73,7 @@ TEST(ScanmonResend, MissingChunksAreRequestedSignedAndTheFileCompletesByteIdenti
   ASSERT_TRUE(bus.open("memq://"));
   TestPublisher appliance(bus, key, chunks);
   ASSERT_TRUE(bus.subscribe(bus::kCommandChannel, [&](const std::string&, const void* data, std::size_t size,
-                                                          std::int64_t) { appliance.answer(data, size); }));
+                                                      std::int64_t) { appliance.answer(data, size); }));
   std::ostringstream out, err;
   Console console(out, err, false);
   CommandSender sender(bus, key, "scanmon@test");

@@ -24,8 +24,8 @@
 #include <string>
 #include <string_view>
 
-#include "hal/depth_sensor.hpp"
 #include "base/quote.hpp"
+#include "hal/depth_sensor.hpp"
 #include "hal/replay/depth_sensor_folder.hpp"
 #include "hal/replay/depth_sensor_tum.hpp"
 #include "hal/synthetic/depth_sensor_synthetic.hpp"
@@ -51,8 +51,8 @@ Status open_source(const std::string& uri, std::unique_ptr<hal::DepthSensor>& ou
   } else if (scheme == "synthetic") {
     out = std::make_unique<hal::synthetic::SyntheticDepthSensor>();
   } else {
-    return {StatusCode::invalid_argument,
-            std::string(kSourceEnv) + " " + quote_text(uri) + ": unknown scheme (use tum:DIR, folder:DIR or synthetic:NAME)"};
+    return {StatusCode::invalid_argument, std::string(kSourceEnv) + " " + quote_text(uri) +
+                                              ": unknown scheme (use tum:DIR, folder:DIR or synthetic:NAME)"};
   }
   return out->open(uri);
 }
@@ -130,7 +130,8 @@ class SimDriver final : public oni::driver::DriverBase {
  public:
   explicit SimDriver(OniDriverServices* services) : DriverBase(services) {}
 
-  OniStatus initialize(oni::driver::DeviceConnectedCallback connected, oni::driver::DeviceDisconnectedCallback disconnected,
+  OniStatus initialize(oni::driver::DeviceConnectedCallback connected,
+                       oni::driver::DeviceDisconnectedCallback disconnected,
                        oni::driver::DeviceStateChangedCallback state_changed, void* cookie) override {
     DriverBase::initialize(connected, disconnected, state_changed, cookie);
     const char* uri = std::getenv(kSourceEnv);

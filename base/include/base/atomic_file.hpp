@@ -21,8 +21,8 @@ std::string cannot_write_prefix(const char* what, const std::string& path, const
 
 // writer returns false on a failed write; errno then tells why. what names the kind of file
 // in messages ("mesh", "trajectory"). On failure, error is one line naming the path.
-bool write_file_atomic(const std::string& path, const char* what,
-                       const std::function<bool(std::FILE*)>& writer, std::string& error);
+bool write_file_atomic(const std::string& path, const char* what, const std::function<bool(std::FILE*)>& writer,
+                       std::string& error);
 
 // Creates dir and its parents when missing, as an output directory must exist before a write.
 // what names it in the one-line error ("--mesh-dir").

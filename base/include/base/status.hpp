@@ -15,7 +15,7 @@ enum class StatusCode {
   unsupported,       // the backend cannot do this at all
   disconnected,      // a live device went away (unplugged); open() again when it is back
   timeout,
-  not_started,       // read() before start()
+  not_started,  // read() before start()
 };
 
 const char* to_string(StatusCode code);

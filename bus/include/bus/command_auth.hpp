@@ -1,9 +1,9 @@
 #pragma once
 // Signed remote commands. A command's MAC is libsodium's crypto_auth (HMAC-SHA-512-256) under a
 // 32-byte key, over the command's canonical bytes: every field but mac_size/mac, little-endian,
-// in declaration order, the sender as its length (4 bytes) then its bytes. The key file holds the key as 64 hex digits (one
-// line; `scanmon --make-key FILE` or `head -c32 /dev/urandom | xxd -p -c64` makes one) and must
-// not be readable by group or others.
+// in declaration order, the sender as its length (4 bytes) then its bytes. The key file holds the key as 64 hex digits
+// (one line; `scanmon --make-key FILE` or `head -c32 /dev/urandom | xxd -p -c64` makes one) and must not be readable by
+// group or others.
 #include <array>
 #include <cstddef>
 #include <cstdint>

@@ -32,8 +32,8 @@ class LcmBus {
 
   // Raw subscription: every message on channel, undecoded (decode with messages.hpp). The
   // receive buffer is LCM's, valid during the call only.
-  using RawHandler = std::function<void(const std::string& channel, const void* data, std::size_t size,
-                                        std::int64_t recv_utime)>;
+  using RawHandler =
+      std::function<void(const std::string& channel, const void* data, std::size_t size, std::int64_t recv_utime)>;
   Status subscribe(const std::string& channel_regex, RawHandler handler);
 
   // Dispatches what has arrived, waiting at most timeout_ms (0: just look). ok when something

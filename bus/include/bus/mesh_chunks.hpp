@@ -18,7 +18,7 @@ inline constexpr std::int64_t kMaxMeshBytes = std::int64_t{512} << 20;  // the f
 inline constexpr std::int32_t kMaxMeshChunks = 1 << 16;                 // 4 GiB at MAX_DATA
 
 struct ChunkingOptions {
-  bool zstd = false;   // compress the file as one zstd frame first (compression = ZSTD)
+  bool zstd = false;  // compress the file as one zstd frame first (compression = ZSTD)
   int zstd_level = 3;
   int max_data = scanforge::mesh_chunk_t::MAX_DATA;  // bytes of data per chunk, 1..MAX_DATA
 };
@@ -26,9 +26,8 @@ struct ChunkingOptions {
 // Splits file (the exported file's bytes) into chunks 0..count-1, each with its CRC, the file's
 // size and CRC, and utime. An empty file gives one chunk of size 0. invalid_argument for a bad
 // file name or option, a file over kMaxMeshBytes, or more than kMaxMeshChunks chunks.
-Status make_mesh_chunks(const std::vector<std::uint8_t>& file, std::int64_t mesh_id,
-                             const std::string& file_name, std::int64_t utime, const ChunkingOptions& options,
-                             std::vector<scanforge::mesh_chunk_t>& out);
+Status make_mesh_chunks(const std::vector<std::uint8_t>& file, std::int64_t mesh_id, const std::string& file_name,
+                        std::int64_t utime, const ChunkingOptions& options, std::vector<scanforge::mesh_chunk_t>& out);
 
 // Collects chunks of any number of meshes, in any order, with duplicates and losses. Holds at
 // most kMaxIncomplete meshes at once (a new one evicts the one that has waited longest for a

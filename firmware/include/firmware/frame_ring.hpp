@@ -17,8 +17,8 @@
 #include <mutex>
 #include <vector>
 
-#include "hal/depth_sensor.hpp"
 #include "base/status.hpp"
+#include "hal/depth_sensor.hpp"
 
 namespace sf::fw {
 
@@ -59,8 +59,8 @@ class FrameRing {
 
  private:
   enum class State : std::uint8_t { free, writing, filled, reading };
-  int take_free_slot() const;  // -1 when none; with the lock held
-  int pop_oldest();            // from the filled FIFO; with the lock held
+  int take_free_slot() const;                                        // -1 when none; with the lock held
+  int pop_oldest();                                                  // from the filled FIFO; with the lock held
   hal::DepthFrame* take_locked(std::unique_lock<std::mutex>& lock);  // a frame is there
 
   Policy policy_ = Policy::lossless;

@@ -33,7 +33,6 @@ Status write_mesh(const pipe::Mesh& mesh, const std::string& path);
 
 // Lower level: writes the mesh to an open stream and flushes it (no sync, no close).
 // name stands for the stream in messages.
-Status write_mesh(const pipe::Mesh& mesh, MeshFormat format, std::FILE* file,
-                       const std::string& name);
+Status write_mesh(const pipe::Mesh& mesh, MeshFormat format, std::FILE* file, const std::string& name);
 
 }  // namespace sf::fw

@@ -6,8 +6,8 @@
 #include <memory>
 #include <string>
 
-#include "hal/frame_recorder.hpp"
 #include "base/status.hpp"
+#include "hal/frame_recorder.hpp"
 
 namespace sf::fw {
 

@@ -40,7 +40,7 @@ struct RunFacts {
   std::uint64_t allocations_after_init = 0;
   double peak_rss_mib = 0;
   const char* kernels = "float-ref";
-  bool partial = false;  // the run failed; its outputs are NAME.partial.EXT
+  bool partial = false;        // the run failed; its outputs are NAME.partial.EXT
   hal::SensorCounters sensor;  // reconnects and corrupt frames dropped by a live source
 };
 

@@ -6,11 +6,11 @@
 namespace sf::fw {
 
 struct ScanOptions {
-  std::string source;            // empty = the built-in synthetic scene
-  std::size_t frames = 0;        // 0 = all
-  std::string intrinsics;        // "fx,fy,cx,cy" override, at the source resolution
-  double depth_scale = 0.0;      // raw units per metre; 0 = the source's default
-  std::string config_path;       // TOML; empty = defaults
+  std::string source;        // empty = the built-in synthetic scene
+  std::size_t frames = 0;    // 0 = all
+  std::string intrinsics;    // "fx,fy,cx,cy" override, at the source resolution
+  double depth_scale = 0.0;  // raw units per metre; 0 = the source's default
+  std::string config_path;   // TOML; empty = defaults
   std::string mesh_path = "scan.ply";
   std::string trajectory_path;   // empty = not written
   std::string stats_path;        // empty = not written

@@ -10,9 +10,9 @@
 
 #include "base/allocation_counter.hpp"
 #include "base/env.hpp"
-#include "firmware/appliance/preview.hpp"
-#include "bus/lcm_bus.hpp"
 #include "base/quote.hpp"
+#include "bus/lcm_bus.hpp"
+#include "firmware/appliance/preview.hpp"
 
 namespace sf::fw::app {
 namespace {
@@ -24,8 +24,8 @@ constexpr int kLoopWaitMs = 10;
 
 Appliance::Appliance(const ApplianceConfig& config, const ApplianceDevices& devices, ApplianceRunOptions options)
     : config_(config), devices_(devices), options_(std::move(options)) {
-  // Test hook (docs/appliance.md, "systemd, watchdog and the test hook"): the loop sleeps SCANFORGE_TEST_STALL_MS once, when it
-  // takes frame SCANFORGE_TEST_STALL_AT_FRAME (default 30) from the sensor, in any state.
+  // Test hook (docs/appliance.md, "systemd, watchdog and the test hook"): the loop sleeps SCANFORGE_TEST_STALL_MS once,
+  // when it takes frame SCANFORGE_TEST_STALL_AT_FRAME (default 30) from the sensor, in any state.
   stall_ms_ = static_cast<int>(env_integer("SCANFORGE_TEST_STALL_MS", 0));
   stall_at_frame_ = static_cast<std::uint64_t>(env_integer("SCANFORGE_TEST_STALL_AT_FRAME", 30));
   force_scalar_ = env_flag("SCANFORGE_FORCE_SCALAR");
@@ -152,8 +152,10 @@ void Appliance::process(const hal::DepthFrame& frame) {
   ++scan_frames_;
   frame_times_ms_[frame_times_count_++ % frame_times_ms_.size()] = devices_.clock.now_ms();
   const bool tracked = last_result_.track.state == pipe::TrackingState::ok;
-  if (tracked) ++scan_tracked_;
-  else ++scan_lost_;
+  if (tracked)
+    ++scan_tracked_;
+  else
+    ++scan_lost_;
   if (last_result_.deadline_level > 0) ++degraded_frames_;
 
   const std::int64_t now = devices_.clock.now_ms();
@@ -169,8 +171,10 @@ void Appliance::process(const hal::DepthFrame& frame) {
                    preview_.width, preview_.height);
     (void)io_.previews().push(preview_);  // full: the I/O thread is behind, and this one is dropped
   }
-  if (state_ == State::scanning && !tracked) raise(Event::tracking_lost);
-  else if (state_ == State::lost_tracking && tracked) raise(Event::tracking_recovered);
+  if (state_ == State::scanning && !tracked)
+    raise(Event::tracking_lost);
+  else if (state_ == State::lost_tracking && tracked)
+    raise(Event::tracking_recovered);
 }
 
 void Appliance::check_sensor() {
@@ -206,7 +210,8 @@ void Appliance::poll_buttons() {
     switch (event.button) {
       case hal::Button::start_stop:
         // A short press acts on release, so that a long press is never also a START or STOP.
-        if (event.edge == hal::ButtonEdge::long_press) raise(Event::start_stop_long);
+        if (event.edge == hal::ButtonEdge::long_press)
+          raise(Event::start_stop_long);
         else if (event.edge == hal::ButtonEdge::release && event.held_ms < config_.buttons.timing.long_press_ms)
           raise(Event::start_stop_pressed);
         break;
@@ -229,9 +234,12 @@ void Appliance::poll_remote() {
     }
     const State s = state_.load();
     // START only starts and STOP only stops: a START that arrives twice never ends the scan.
-    if (command.command == scanforge::command_t::START && s == State::idle) raise(Event::start_stop_pressed);
-    else if (command.command == scanforge::command_t::STOP && scanning_state()) raise(Event::start_stop_pressed);
-    else if (command.command == scanforge::command_t::EXPORT) raise(Event::export_pressed);
+    if (command.command == scanforge::command_t::START && s == State::idle)
+      raise(Event::start_stop_pressed);
+    else if (command.command == scanforge::command_t::STOP && scanning_state())
+      raise(Event::start_stop_pressed);
+    else if (command.command == scanforge::command_t::EXPORT)
+      raise(Event::export_pressed);
   }
 }
 
@@ -303,7 +311,7 @@ void Appliance::perform(Action action) {
     case Action::discard_scan:
       if (action == Action::discard_scan)
         say("scanforge: scan discarded (long press): %lld frames, nothing exported",
-                static_cast<long long>(scan_frames_));
+            static_cast<long long>(scan_frames_));
       if (action == Action::reset_volume)
         say("scanforge: volume reset after %lld frames", static_cast<long long>(scan_frames_));
       pipeline_.reset();
@@ -318,22 +326,16 @@ void Appliance::perform(Action action) {
       // "STOP finishes the scan" held while the scan waited for STOP; the scan is finished now.
       if (error_holds_while_scanning_) set_error("");
       say("scanforge: scan finished: %lld frames (%lld tracked, %lld lost); extracting the mesh",
-              static_cast<long long>(scan_frames_), static_cast<long long>(scan_tracked_),
-              static_cast<long long>(scan_lost_));
+          static_cast<long long>(scan_frames_), static_cast<long long>(scan_tracked_),
+          static_cast<long long>(scan_lost_));
       export_in_flight_ = exporter_.request(ExportRequest::finalize);
       break;
-    case Action::write_export:
-      export_in_flight_ = exporter_.request(ExportRequest::write_pending);
-      break;
+    case Action::write_export: export_in_flight_ = exporter_.request(ExportRequest::write_pending); break;
     case Action::hold_export:
       say("scanforge: %d scan%s held in memory for export", exports_pending_, exports_pending_ == 1 ? "" : "s");
       break;
-    case Action::clear_error:
-      set_error("");
-      break;
-    case Action::shut_down:
-      shut_down_ = true;
-      break;
+    case Action::clear_error: set_error(""); break;
+    case Action::shut_down: shut_down_ = true; break;
   }
 }
 

@@ -7,10 +7,10 @@
 #include <thread>
 #include <utility>
 
+#include "base/quote.hpp"
 #include "firmware/appliance/appliance.hpp"
 #include "firmware/backends.hpp"
 #include "firmware/sources.hpp"
-#include "base/quote.hpp"
 
 namespace sf::fw::app {
 namespace {
@@ -72,8 +72,8 @@ bool Appliance::boot_sensor(std::string& error, bool& fatal) {
   pipeline_config.deadline.enabled = paced;
   pipeline_config.force_scalar = force_scalar_;
   if (!pipeline_.init(pipeline_config, K, &error)) {
-    error = "config: " + error + ", for " + escape_text(config_.sensor.uri) + " (" + std::to_string(K.width) +
-            "x" + std::to_string(K.height) + ")";
+    error = "config: " + error + ", for " + escape_text(config_.sensor.uri) + " (" + std::to_string(K.width) + "x" +
+            std::to_string(K.height) + ")";
     fatal = true;
     return false;
   }
@@ -94,18 +94,19 @@ bool Appliance::boot_sensor(std::string& error, bool& fatal) {
     if (usb_resetter_) {
       wedge_ = std::make_unique<hal::usb::WedgeRecovery>(usb_device, *usb_resetter_);
       capture.wedge = wedge_.get();
-      say("scanforge: %s is reset if its frames stop while it stays plugged in", hal::usb::describe(usb_device).c_str());
+      say("scanforge: %s is reset if its frames stop while it stays plugged in",
+          hal::usb::describe(usb_device).c_str());
     }
   }
   capture_.start(sensor, ring_, capture);
 
   const Eigen::Vector3i& cells = pipeline_.volume().resolution();
   say("scanforge: appliance on %s %dx%d, volume %dx%dx%d, kernels %s, %.1f MiB fixed at start-up; "
-          "exports to %s",
-          escape_text(config_.sensor.uri).c_str(), K.width, K.height, cells.x(), cells.y(), cells.z(),
-          pipeline_.kernels_name(),
-          static_cast<double>(pipeline_.memory_bytes() + ring_.memory_bytes()) / (1024.0 * 1024.0),
-          escape_text(config_.export_files.dir).c_str());
+      "exports to %s",
+      escape_text(config_.sensor.uri).c_str(), K.width, K.height, cells.x(), cells.y(), cells.z(),
+      pipeline_.kernels_name(),
+      static_cast<double>(pipeline_.memory_bytes() + ring_.memory_bytes()) / (1024.0 * 1024.0),
+      escape_text(config_.export_files.dir).c_str());
   return true;
 }
 

@@ -9,8 +9,8 @@
 namespace sf::fw::app {
 namespace {
 
-constexpr int kFastBlinkMs = 250;  // tracking lost; busy (booting, finalizing, exporting)
-constexpr int kSlowBlinkMs = 1000; // the sensor is away; a scan waits for export
+constexpr int kFastBlinkMs = 250;   // tracking lost; busy (booting, finalizing, exporting)
+constexpr int kSlowBlinkMs = 1000;  // the sensor is away; a scan waits for export
 
 }  // namespace
 
@@ -34,7 +34,8 @@ void Appliance::entered(State from, Event event) {
   apply_leds();
   char line[256];
   if (last_error_size_ > 0)
-    std::snprintf(line, sizeof line, "%s: %.*s", to_string(now), static_cast<int>(last_error_size_), last_error_.data());
+    std::snprintf(line, sizeof line, "%s: %.*s", to_string(now), static_cast<int>(last_error_size_),
+                  last_error_.data());
   else
     std::snprintf(line, sizeof line, "%s", to_string(now));
   notifier_.status(line);
@@ -48,20 +49,30 @@ void Appliance::apply_leds() {
   const State s = state_.load();
   // LED failures change nothing about the scan; a gpiod backend reports its own health.
   const auto set = [&](hal::Led led, hal::LedMode mode, int period_ms) {
-    if (mode == hal::LedMode::on) (void)leds.on(led);
-    else if (mode == hal::LedMode::off) (void)leds.off(led);
-    else (void)leds.blink(led, period_ms);
+    if (mode == hal::LedMode::on)
+      (void)leds.on(led);
+    else if (mode == hal::LedMode::off)
+      (void)leds.off(led);
+    else
+      (void)leds.blink(led, period_ms);
   };
   using M = hal::LedMode;
   const bool busy = s == State::boot || s == State::finalizing || s == State::exporting;
   set(hal::Led::ready, s == State::idle ? M::on : (busy ? M::blink : M::off), kFastBlinkMs);
-  if (s == State::scanning) set(hal::Led::scanning, M::on, 0);
-  else if (s == State::lost_tracking) set(hal::Led::scanning, M::blink, kFastBlinkMs);
-  else if (s == State::paused) set(hal::Led::scanning, M::blink, kSlowBlinkMs);
-  else set(hal::Led::scanning, M::off, 0);
-  if (s == State::error) set(hal::Led::error, M::on, 0);
-  else if (held_after_failure_) set(hal::Led::error, M::blink, kSlowBlinkMs);
-  else set(hal::Led::error, M::off, 0);
+  if (s == State::scanning)
+    set(hal::Led::scanning, M::on, 0);
+  else if (s == State::lost_tracking)
+    set(hal::Led::scanning, M::blink, kFastBlinkMs);
+  else if (s == State::paused)
+    set(hal::Led::scanning, M::blink, kSlowBlinkMs);
+  else
+    set(hal::Led::scanning, M::off, 0);
+  if (s == State::error)
+    set(hal::Led::error, M::on, 0);
+  else if (held_after_failure_)
+    set(hal::Led::error, M::blink, kSlowBlinkMs);
+  else
+    set(hal::Led::error, M::off, 0);
 }
 
 void Appliance::publish_status() {
@@ -88,9 +99,9 @@ void Appliance::publish_status() {
   m.integrate_ms = static_cast<float>(t.integrate_ms);
   m.raycast_ms = static_cast<float>(t.raycast_ms);
   m.tracking_rms_m = last_result_.track.residual_rms_m;
-  m.inlier_ratio = last_result_.track.valid_pixels > 0
-                       ? static_cast<float>(last_result_.track.inliers) / static_cast<float>(last_result_.track.valid_pixels)
-                       : 0.0f;
+  m.inlier_ratio = last_result_.track.valid_pixels > 0 ? static_cast<float>(last_result_.track.inliers) /
+                                                             static_cast<float>(last_result_.track.valid_pixels)
+                                                       : 0.0f;
   m.frames = scan_frames_;
   m.frames_tracked = scan_tracked_;
   m.frames_lost = scan_lost_;

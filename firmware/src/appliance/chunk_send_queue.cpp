@@ -5,8 +5,7 @@
 
 namespace sf::fw::app {
 
-ChunkSendQueue::Added ChunkSendQueue::add(std::shared_ptr<const MeshFile> file, std::int32_t first,
-                                          std::int32_t last) {
+ChunkSendQueue::Added ChunkSendQueue::add(std::shared_ptr<const MeshFile> file, std::int32_t first, std::int32_t last) {
   last = std::min(last, static_cast<std::int32_t>(file->chunks.size()) - 1);
   first = std::max(first, 0);
   if (first > last) {

@@ -7,10 +7,10 @@
 #include <iterator>
 #include <utility>
 
-#include "firmware/appliance/export_naming.hpp"
+#include "base/quote.hpp"
 #include "bus/lcm_bus.hpp"
 #include "bus/mesh_chunks.hpp"
-#include "base/quote.hpp"
+#include "firmware/appliance/export_naming.hpp"
 
 namespace sf::fw::app {
 
@@ -63,8 +63,10 @@ void ExportWorker::run() {
       wake_.wait(lock, [&] { return quit_ || !requests_.empty(); });
       if (!requests_.pop(request)) return;  // quit, nothing left
     }
-    if (request == ExportRequest::finalize) finalize();
-    else write_pending();
+    if (request == ExportRequest::finalize)
+      finalize();
+    else
+      write_pending();
   }
 }
 

@@ -5,9 +5,9 @@
 #include <cstdio>
 #include <utility>
 
+#include "base/quote.hpp"
 #include "bus/channels.hpp"
 #include "bus/messages.hpp"
-#include "base/quote.hpp"
 
 namespace sf::fw::app {
 namespace {
@@ -37,10 +37,8 @@ Status IoThread::start(IoOptions options) {
   if (Status s = bus_.open(options_.url); !s) return s;
   if (options_.commands_enabled) {
     verifier_.emplace(options_.key, options_.max_age_us);
-    if (Status s = bus_.subscribe(bus::kCommandChannel, [this](const std::string&, const void* data,
-                                                                     std::size_t size, std::int64_t) {
-          on_command(data, size);
-        });
+    if (Status s = bus_.subscribe(bus::kCommandChannel, [this](const std::string&, const void* data, std::size_t size,
+                                                               std::int64_t) { on_command(data, size); });
         !s)
       return s;
   }
@@ -88,8 +86,7 @@ void IoThread::run() {
     const bool more = publish_some();
     if (options_.on_tick) options_.on_tick(bus_);
     // Drain what has arrived (memq:// hands over one message per call), then wait a little.
-    for (int i = 0; i < 64 && bus_.handle(0).is_ok(); ++i) {
-    }
+    for (int i = 0; i < 64 && bus_.handle(0).is_ok(); ++i) {}
     if (finishing_) {
       if (!finish_by) finish_by = std::chrono::steady_clock::now() + kFinishBudget;
       const bool queued = !statuses_.empty() || !previews_.empty() || !files_.empty() || !lines_.empty() || more;
@@ -147,14 +144,14 @@ void IoThread::resend(std::int64_t mesh_id, std::int32_t first, std::int32_t las
     if (first >= count) break;
     const ChunkSendQueue::Added added = sending_.add(file, first, last);
     if (added == ChunkSendQueue::Added::dropped) {
-      std::fprintf(stderr, "scanforge: RESEND from %s: chunks %d..%d of mesh %lld dropped: %zu runs wait already "
-                   "(%llu dropped this run)\n", sender.c_str(), first, std::min(last, count - 1),
-                   static_cast<long long>(mesh_id), ChunkSendQueue::kCapacity,
-                   static_cast<unsigned long long>(sending_.dropped()));
+      std::fprintf(stderr,
+                   "scanforge: RESEND from %s: chunks %d..%d of mesh %lld dropped: %zu runs wait already "
+                   "(%llu dropped this run)\n",
+                   sender.c_str(), first, std::min(last, count - 1), static_cast<long long>(mesh_id),
+                   ChunkSendQueue::kCapacity, static_cast<unsigned long long>(sending_.dropped()));
     } else if (added != ChunkSendQueue::Added::duplicate) {  // a repeated request is not news
       std::fprintf(stderr, "scanforge: resending chunks %d..%d of mesh %lld (%s) for %s\n", first,
-                   std::min(last, count - 1), static_cast<long long>(mesh_id), file->file_name.c_str(),
-                   sender.c_str());
+                   std::min(last, count - 1), static_cast<long long>(mesh_id), file->file_name.c_str(), sender.c_str());
     }
     return;
   }

@@ -14,7 +14,8 @@ void render_preview(const pipe::SurfaceMaps& model, const Eigen::Matrix3f& R_vol
   for (int y = 0; y < height; ++y) {
     const int sy = source_height > 0 ? std::min(source_height - 1, (2 * y + 1) * source_height / (2 * height)) : 0;
     for (int x = 0; x < width; ++x) {
-      std::uint8_t& out = pixels[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)];
+      std::uint8_t& out =
+          pixels[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)];
       out = 0;
       if (source_width <= 0 || source_height <= 0) continue;
       const int sx = std::min(source_width - 1, (2 * x + 1) * source_width / (2 * width));

@@ -6,13 +6,13 @@
 #include <memory>
 #include <utility>
 
+#include "base/quote.hpp"
+#include "bus/command_auth.hpp"
 #include "firmware/appliance/appliance.hpp"
 #include "firmware/appliance/open_later_sensor.hpp"
-#include "bus/command_auth.hpp"
 #include "firmware/backends.hpp"
 #include "firmware/fail.hpp"
 #include "firmware/sources.hpp"
-#include "base/quote.hpp"
 #include "hal/sim/buttons_sim.hpp"
 #include "hal/sim/leds_sim.hpp"
 

@@ -51,18 +51,18 @@ constexpr Transition kTable[] = {
     {S::exporting, E::export_failed, S::error, A::hold_export},
 
     {S::error, E::reset_pressed, S::idle, A::clear_error},
-    {S::error, E::booted, S::idle, A::clear_error},  // the sensor missing at boot opened at a retry
+    {S::error, E::booted, S::idle, A::clear_error},                // the sensor missing at boot opened at a retry
     {S::error, E::export_pressed, S::exporting, A::write_export},  // guard: a scan waits for export
     {S::error, E::terminate, S::error, A::shut_down},
 };
 
 constexpr std::array<const char*, kEventCount> kEventNames = {
-    "booted",        "boot_failed",    "start_stop_pressed", "start_stop_long", "reset_pressed",
+    "booted",         "boot_failed",   "start_stop_pressed", "start_stop_long", "reset_pressed",
     "export_pressed", "tracking_lost", "tracking_recovered", "finalized",       "finalized_empty",
-    "exported",      "export_failed",  "sensor_lost",        "sensor_back",     "terminate"};
-constexpr std::array<const char*, kActionCount> kActionNames = {"none",         "begin_scan",   "reset_volume", "discard_scan",
-                                                      "finalize_scan", "write_export", "hold_export",  "clear_error",
-                                                      "report_error", "shut_down"};
+    "exported",       "export_failed", "sensor_lost",        "sensor_back",     "terminate"};
+constexpr std::array<const char*, kActionCount> kActionNames = {
+    "none",         "begin_scan",  "reset_volume", "discard_scan", "finalize_scan",
+    "write_export", "hold_export", "clear_error",  "report_error", "shut_down"};
 
 template <std::size_t N>
 const char* name_of(const std::array<const char*, N>& names, int index) {

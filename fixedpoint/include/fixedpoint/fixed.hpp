@@ -60,13 +60,9 @@ class Fixed {
   // Raw constructor. Overflow behaviour: a raw value outside [kMinRaw, kMaxRaw] saturates (any
   // integer type is accepted and compared exactly, so nothing wraps).
   template <std::integral T>
-    requires(!std::same_as<T, bool>)
-  constexpr Fixed(FromRaw, T raw) : raw_(clamp_raw(raw)) {}
+  requires(!std::same_as<T, bool>) constexpr Fixed(FromRaw, T raw) : raw_(clamp_raw(raw)) {}
   template <std::integral T>
-    requires(!std::same_as<T, bool>)
-  static constexpr Fixed from_raw(T raw) {
-    return Fixed(kFromRaw, raw);
-  }
+  requires(!std::same_as<T, bool>) static constexpr Fixed from_raw(T raw) { return Fixed(kFromRaw, raw); }
 
   // From double / float: rounds to nearest, ties away from zero; saturates out-of-range values
   // (and +-inf) to max() / min(); NaN gives 0.
@@ -79,8 +75,7 @@ class Fixed {
   // Overflow behaviour: v is range-checked against +-2^IntBits before scaling; the scaling runs in
   // Wide, which holds 2^IntBits * 2^FracBits.
   template <std::integral T>
-    requires(!std::same_as<T, bool>)
-  explicit constexpr Fixed(T v) : raw_(raw_from_int(v)) {}
+  requires(!std::same_as<T, bool>) explicit constexpr Fixed(T v) : raw_(raw_from_int(v)) {}
 
   static constexpr Fixed max() { return Fixed(kFromRaw, kMaxRaw); }
   static constexpr Fixed min() { return Fixed(kFromRaw, kMinRaw); }
@@ -135,7 +130,7 @@ class Fixed {
 
  private:
   static constexpr double kScaleD = detail::pow2(FracBits);
-  static constexpr double kInvScaleD = 1.0 / kScaleD;               // exact: a power of two
+  static constexpr double kInvScaleD = 1.0 / kScaleD;                  // exact: a power of two
   static constexpr float kInvScaleF = static_cast<float>(kInvScaleD);  // 2^-63 is a normal float
   // Rounding sends [2^N - 0.5, inf) above kMaxRaw; (-inf, -2^N] rounds to kMinRaw or below.
   static constexpr double kUpperD = detail::pow2(IntBits + FracBits) - 0.5;
@@ -153,7 +148,7 @@ class Fixed {
     const double scaled = v * kScaleD;
     if (scaled >= kUpperD) return kMaxRaw;
     if (scaled <= kLowerD) return kMinRaw;
-    const auto t = static_cast<std::int64_t>(scaled);  // toward zero; |scaled| < 2^63 here
+    const auto t = static_cast<std::int64_t>(scaled);     // toward zero; |scaled| < 2^63 here
     const double frac = scaled - static_cast<double>(t);  // exact (Sterbenz)
     const std::int64_t r = t + (frac >= 0.5 ? 1 : 0) - (frac <= -0.5 ? 1 : 0);
     return clamp_raw(r);  // r can reach 2^N only when kBits > 53, where doubles are coarse
@@ -177,21 +172,22 @@ template <class T>
 concept FixedPoint = requires {
   T::kIntBits;
   T::kFracBits;
-} && std::same_as<T, Fixed<T::kIntBits, T::kFracBits>>;
+}
+&&std::same_as<T, Fixed<T::kIntBits, T::kFracBits>>;
 
 // Q-format aliases. Convention (ARM's): Q<m>_<n> has m integer bits INCLUDING the sign bit and n
 // fraction bits, m + n bits in all, so Q<m>_<n> = Fixed<m - 1, n>. Q1_15 is 1 sign bit + 15
 // fraction bits in int16, range [-1, 1 - 2^-15]. (TI's "Q3.12", 3 integer bits plus sign, is our
 // Q4_12.)
-using Q1_7 = Fixed<0, 7>;     // int8,  [-1, 1)
-using Q1_15 = Fixed<0, 15>;   // int16, [-1, 1)
-using Q2_14 = Fixed<1, 14>;   // int16, [-2, 2)
-using Q3_12 = Fixed<2, 12>;   // 15 bits in int16, [-4, 4); the spare bit is headroom, never used
-using Q4_12 = Fixed<3, 12>;   // int16, [-8, 8)
-using Q8_8 = Fixed<7, 8>;     // int16, [-128, 128)
-using Q1_31 = Fixed<0, 31>;   // int32, [-1, 1)
-using Q16_16 = Fixed<15, 16>; // int32, [-32768, 32768)
-using Q32_32 = Fixed<31, 32>; // int64, [-2^31, 2^31)
+using Q1_7 = Fixed<0, 7>;      // int8,  [-1, 1)
+using Q1_15 = Fixed<0, 15>;    // int16, [-1, 1)
+using Q2_14 = Fixed<1, 14>;    // int16, [-2, 2)
+using Q3_12 = Fixed<2, 12>;    // 15 bits in int16, [-4, 4); the spare bit is headroom, never used
+using Q4_12 = Fixed<3, 12>;    // int16, [-8, 8)
+using Q8_8 = Fixed<7, 8>;      // int16, [-128, 128)
+using Q1_31 = Fixed<0, 31>;    // int32, [-1, 1)
+using Q16_16 = Fixed<15, 16>;  // int32, [-32768, 32768)
+using Q32_32 = Fixed<31, 32>;  // int64, [-2^31, 2^31)
 
 // Format conversion. Dropping fraction bits rounds (nearest, ties away from zero); out-of-range
 // values saturate. Overflow behaviour: computed in an integer wide enough for the input raw

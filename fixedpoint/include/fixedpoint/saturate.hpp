@@ -23,8 +23,7 @@ struct IntFor {
       (Bits <= 8), std::int8_t,
       std::conditional_t<
           (Bits <= 16), std::int16_t,
-          std::conditional_t<(Bits <= 32), std::int32_t,
-                             std::conditional_t<(Bits <= 64), std::int64_t, Int128>>>>;
+          std::conditional_t<(Bits <= 32), std::int32_t, std::conditional_t<(Bits <= 64), std::int64_t, Int128>>>>;
 };
 }  // namespace detail
 

@@ -51,7 +51,7 @@ struct SensorCounters {
 struct DepthFrame {
   pipe::DepthImage depth_mm;  // 0 = no measurement
   double timestamp_s = 0.0;
-  std::uint64_t index = 0;    // 0-based frame number in the stream
+  std::uint64_t index = 0;  // 0-based frame number in the stream
   // The device's own clock, microseconds, as it sent it (libfreenect: 32-bit, wraps); 0 = none.
   std::uint64_t device_timestamp_us = 0;
   bool has_ground_truth = false;

@@ -5,8 +5,8 @@
 // others only its frames.
 #include <string>
 
-#include "hal/depth_sensor.hpp"
 #include "base/status.hpp"
+#include "hal/depth_sensor.hpp"
 
 namespace sf::hal {
 

@@ -15,7 +15,7 @@
 
 namespace sf::hal {
 
-inline constexpr int kKinectDisparityLevels = 2048;          // 11 bits
+inline constexpr int kKinectDisparityLevels = 2048;  // 11 bits
 inline constexpr std::uint16_t kKinectDisparityInvalid = 2047;
 inline constexpr double kKinectInvDepthSlope = -0.0030711016;  // 1/m per disparity unit
 inline constexpr double kKinectInvDepthOffset = 3.3309495161;  // 1/m at d = 0

@@ -3,8 +3,8 @@
 #include <span>
 #include <string_view>
 
-#include "hal/depth_sensor.hpp"
 #include "base/status.hpp"
+#include "hal/depth_sensor.hpp"
 
 namespace sf::hal {
 

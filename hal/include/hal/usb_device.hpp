@@ -64,7 +64,7 @@ struct WedgePolicy {
   std::int64_t first_backoff_ms = 1000;  // after reset k, wait first * factor^(k-1) before the next
   double backoff_factor = 2.0;
   std::int64_t max_backoff_ms = 30000;
-  int max_resets = 3;                    // then give up
+  int max_resets = 3;                     // then give up
   std::int64_t healthy_after_ms = 10000;  // frames flowing this long after a reset: count starts over
 };
 

@@ -13,15 +13,15 @@
 #include <fstream>
 #include <thread>
 
-#include "hal/kinect_disparity.hpp"
 #include "base/quote.hpp"
+#include "hal/kinect_disparity.hpp"
 #include "hal/sensor_errors.hpp"
 
 namespace sf::hal::freenect {
 namespace {
 
-constexpr int kReadTimeoutMs = 10000;  // read(): longer than any stall the watchdog allows
-constexpr int kEventTimeoutMs = 100;   // one freenect_process_events_timeout() at most
+constexpr int kReadTimeoutMs = 10000;    // read(): longer than any stall the watchdog allows
+constexpr int kEventTimeoutMs = 100;     // one freenect_process_events_timeout() at most
 constexpr int kLibusbInterrupted = -10;  // LIBUSB_ERROR_INTERRUPTED: retry, not a failure
 constexpr std::size_t kPixels = static_cast<std::size_t>(kWidth) * kHeight;
 
@@ -116,8 +116,8 @@ bool fakenect_loaded() {
 
 Status convert_raw_depth(const std::uint16_t* raw, PixelFormat format, pipe::DepthImage& out) {
   if (out.width() != kWidth || out.height() != kHeight)
-    return {StatusCode::invalid_argument, "freenect: slot is " + std::to_string(out.width()) + "x" +
-                                              std::to_string(out.height()) + ", not 640x480"};
+    return {StatusCode::invalid_argument,
+            "freenect: slot is " + std::to_string(out.width()) + "x" + std::to_string(out.height()) + ", not 640x480"};
   std::uint16_t* dst = out.data();
   if (format == PixelFormat::disparity11) {
     std::uint16_t bits = 0;
@@ -145,15 +145,14 @@ void FreenectDepthSensor::Device::run() {
       if (fakenect) {
         exchange.finish({StatusCode::end_of_stream, "freenect: end of the fakenect dump"});
       } else {
-        exchange.finish({StatusCode::disconnected, "freenect:" + std::to_string(index) +
-                                                       ": the Kinect stopped streaming" + library_said(*this)});
+        exchange.finish({StatusCode::disconnected,
+                         "freenect:" + std::to_string(index) + ": the Kinect stopped streaming" + library_said(*this)});
       }
       return;
     }
     if (fakenect) {
       // A replay: the next frame waits until the reader has this one.
-      while (running.load(std::memory_order_relaxed) && !exchange.wait_taken(kEventTimeoutMs)) {
-      }
+      while (running.load(std::memory_order_relaxed) && !exchange.wait_taken(kEventTimeoutMs)) {}
       // After the last depth frame listed, end here rather than let fakenect print that its
       // index ran out.
       if (dump_frames > 0 && published >= dump_frames) {
@@ -162,8 +161,8 @@ void FreenectDepthSensor::Device::run() {
       }
     } else if (now_ms() - last_frame_ms.load(std::memory_order_relaxed) > kStallMs) {
       if (freenect_num_devices(ctx) <= index) {
-        exchange.finish({StatusCode::disconnected,
-                         "freenect:" + std::to_string(index) + ": the Kinect is gone from the USB bus"});
+        exchange.finish(
+            {StatusCode::disconnected, "freenect:" + std::to_string(index) + ": the Kinect is gone from the USB bus"});
         return;
       }
       last_frame_ms.store(now_ms(), std::memory_order_relaxed);  // still there: look again later
@@ -224,7 +223,8 @@ Status FreenectDepthSensor::enumerate(std::vector<SensorInfo>& out) {
       info.model = "Kinect v1 (fakenect replay of " + escape_text(path ? path : "?") + ")";
     } else {
       info.model = "Microsoft Kinect v1";
-      if (!serials[static_cast<std::size_t>(i)].empty()) info.model += " serial " + escape_text(serials[static_cast<std::size_t>(i)]);
+      if (!serials[static_cast<std::size_t>(i)].empty())
+        info.model += " serial " + escape_text(serials[static_cast<std::size_t>(i)]);
     }
     info.modes = modes;
     out.push_back(std::move(info));
@@ -283,12 +283,13 @@ Status start_library(FreenectDepthSensor::Device& d, std::uint64_t& stream_lengt
 Status open_camera(FreenectDepthSensor::Device& d, const std::string& quoted) {
   const int n = freenect_num_devices(d.ctx);
   if (n <= 0) {
-    return {StatusCode::not_found, "freenect: no Kinect v1 found (libfreenect sees no camera on USB; check the "
-                                   "cable, the power supply and the udev rules, or replay a dump with fakenect)"};
+    return {StatusCode::not_found,
+            "freenect: no Kinect v1 found (libfreenect sees no camera on USB; check the "
+            "cable, the power supply and the udev rules, or replay a dump with fakenect)"};
   }
   if (d.index >= n) {
-    return {StatusCode::not_found, "source '" + quoted + "': no such Kinect (libfreenect sees " + std::to_string(n) +
-                                       ", numbered from 0)"};
+    return {StatusCode::not_found,
+            "source '" + quoted + "': no such Kinect (libfreenect sees " + std::to_string(n) + ", numbered from 0)"};
   }
   if (freenect_open_device(d.ctx, &d.dev, d.index) < 0 || !d.dev) {
     d.dev = nullptr;
@@ -316,7 +317,8 @@ void find_depth_modes(FreenectDepthSensor::Device& d, std::vector<DepthMode>& mo
 // The mode the URI's format= asks for, else the first offered.
 Status pick_mode(const std::vector<DepthMode>& modes, std::string_view format, bool fakenect, const std::string& quoted,
                  DepthMode& out) {
-  if (modes.empty()) return {StatusCode::unsupported, "source '" + quoted + "': libfreenect offers no 640x480 depth mode"};
+  if (modes.empty())
+    return {StatusCode::unsupported, "source '" + quoted + "': libfreenect offers no 640x480 depth mode"};
   out = modes.front();
   if (format.empty()) return Status::ok();
   const PixelFormat wanted = format == "depth_mm" ? PixelFormat::depth_mm : PixelFormat::disparity11;
@@ -385,8 +387,8 @@ Status FreenectDepthSensor::set_depth_to_color_registration(bool on) {
   if (fakenect_)
     return {StatusCode::unsupported, "freenect: fakenect 0.5.3 replays only 11-bit disparity, not registered depth"};
   if (mode_.format != PixelFormat::depth_mm || !device_->has_registered)
-    return {StatusCode::unsupported, std::string("freenect: registration needs the depth_mm mode (selected: ") +
-                                         to_string(mode_.format) + ")"};
+    return {StatusCode::unsupported,
+            std::string("freenect: registration needs the depth_mm mode (selected: ") + to_string(mode_.format) + ")"};
   registered_ = true;
   return Status::ok();
 }

@@ -10,9 +10,9 @@
 #include <filesystem>
 #include <system_error>
 
+#include "base/quote.hpp"
 #include "hal/freenect/depth_sensor_freenect.hpp"
 #include "hal/kinect_disparity.hpp"
-#include "base/quote.hpp"
 
 namespace sf::hal::freenect {
 namespace {
@@ -60,8 +60,8 @@ Status FakenectRecorder::open(const std::string& path, DepthSensor& source) {
     return {StatusCode::io_error, "cannot make fakenect dump directory " + escape_text(path) +
                                       (ec ? ": " + ec.message() : ": not a directory")};
   if (fs::exists(fs::path(path) / "INDEX.txt", ec))
-    return {StatusCode::invalid_argument, "fakenect dump " + escape_text(path) +
-                                              " already has an INDEX.txt; record into a new directory"};
+    return {StatusCode::invalid_argument,
+            "fakenect dump " + escape_text(path) + " already has an INDEX.txt; record into a new directory"};
   dir_ = path;
   const std::string index = dir_ + "/INDEX.txt.partial";
   index_fd_ = ::open(index.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
@@ -76,15 +76,16 @@ Status FakenectRecorder::open(const std::string& path, DepthSensor& source) {
 Status FakenectRecorder::write(const DepthFrame& frame) {
   if (!open_) return {StatusCode::not_started, "fakenect recorder: write() before open()"};
   if (frame.depth_mm.width() != kWidth || frame.depth_mm.height() != kHeight)
-    return {StatusCode::invalid_argument, "fakenect dump " + escape_text(dir_) + ": frame " +
-                                              std::to_string(frame.index) + " is not 640x480"};
+    return {StatusCode::invalid_argument,
+            "fakenect dump " + escape_text(dir_) + ": frame " + std::to_string(frame.index) + " is not 640x480"};
   if (frames_ == 0) {
     first_time_s_ = frame.timestamp_s;
     time_offset_s_ = frame.timestamp_s <= 0.0 ? 1.0 : 0.0;
     first_ticks_ = frame.device_timestamp_us * 60u;
   }
   const double elapsed_s = frame.timestamp_s - first_time_s_;
-  const auto ticks = static_cast<std::uint32_t>(first_ticks_ + static_cast<std::uint64_t>(std::llround(elapsed_s * kClockHz)));
+  const auto ticks =
+      static_cast<std::uint32_t>(first_ticks_ + static_cast<std::uint64_t>(std::llround(elapsed_s * kClockHz)));
   // The frame number after TICKS keeps names unique; fakenect's "%c-%lf-%u-%*s" skips it.
   char name[96];
   std::snprintf(name, sizeof name, "d-%f-%u-%06llu.pgm", frame.timestamp_s + time_offset_s_, ticks,

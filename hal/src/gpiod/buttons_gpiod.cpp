@@ -74,7 +74,8 @@ Status GpiodButtons::read_events(gpiod_line* line, Button button) {
   const int n = ::gpiod_line_event_read_multiple(line, events, 16);
   if (n < 0) {
     if (errno == EAGAIN || errno == EINTR) return Status::ok();
-    return {StatusCode::io_error, std::string("gpio: cannot read ") + to_string(button) + " events: " + std::strerror(errno)};
+    return {StatusCode::io_error,
+            std::string("gpio: cannot read ") + to_string(button) + " events: " + std::strerror(errno)};
   }
   const std::int64_t now = clock_.now_ms();
   const bool steady = dynamic_cast<SteadyClock*>(&clock_) != nullptr;

@@ -22,12 +22,12 @@ inline Status open_chip(const std::string& name, gpiod_chip*& out) {
               (err == EACCES ? " (is the user in the gpio group? see firmware/udev/99-scanforge.rules)" : "")};
 }
 
-inline Status get_line(gpiod_chip* chip, const std::string& chip_name, int offset, const char* what,
-                       gpiod_line*& out) {
+inline Status get_line(gpiod_chip* chip, const std::string& chip_name, int offset, const char* what, gpiod_line*& out) {
   const unsigned count = ::gpiod_chip_num_lines(chip);
   if (offset < 0 || static_cast<unsigned>(offset) >= count)
-    return {StatusCode::not_found, "gpio: " + std::string(what) + " line " + std::to_string(offset) + " is not on chip " +
-                                       quote_text(chip_name) + " (it has lines 0.." + std::to_string(count - 1) + ")"};
+    return {StatusCode::not_found, "gpio: " + std::string(what) + " line " + std::to_string(offset) +
+                                       " is not on chip " + quote_text(chip_name) + " (it has lines 0.." +
+                                       std::to_string(count - 1) + ")"};
   out = ::gpiod_chip_get_line(chip, static_cast<unsigned>(offset));
   if (out == nullptr)
     return {StatusCode::io_error, "gpio: cannot get " + std::string(what) + " line " + std::to_string(offset) +

@@ -12,8 +12,8 @@
 #include <mutex>
 #include <system_error>
 
-#include "hal/openni2/frame_recorder_oni.hpp"
 #include "base/quote.hpp"
+#include "hal/openni2/frame_recorder_oni.hpp"
 #include "hal/sensor_errors.hpp"
 
 namespace sf::hal::openni2 {
@@ -93,7 +93,8 @@ std::uint64_t read_time_base_us(const std::string& path) {
   std::uint64_t base = 0;
   if (std::fseek(file, -static_cast<long>(kOniTimeBaseBytes), SEEK_END) == 0 &&
       std::fread(tail, 1, kOniTimeBaseBytes, file) == kOniTimeBaseBytes &&
-      std::strncmp(tail, kOniTimeBasePrefix, std::strlen(kOniTimeBasePrefix)) == 0 && tail[kOniTimeBaseBytes - 1] == '\n') {
+      std::strncmp(tail, kOniTimeBasePrefix, std::strlen(kOniTimeBasePrefix)) == 0 &&
+      tail[kOniTimeBaseBytes - 1] == '\n') {
     const char* digits = tail + std::strlen(kOniTimeBasePrefix);
     for (const char* p = digits; p < tail + kOniTimeBaseBytes - 1; ++p) {
       if (*p < '0' || *p > '9') {
@@ -231,26 +232,32 @@ Status OpenNI2DepthSensor::open(std::string_view uri) {
   if (uri == "openni2") {
   } else if (uri.substr(0, 8) == "openni2:") {
     target = std::string(uri.substr(8));
-    if (target.empty()) return {StatusCode::invalid_argument, "URI " + quote_text(uri) + " names no device (use openni2 or openni2:URI)"};
+    if (target.empty())
+      return {StatusCode::invalid_argument, "URI " + quote_text(uri) + " names no device (use openni2 or openni2:URI)"};
   } else if (uri.substr(0, 4) == "oni:") {
     target = std::string(uri.substr(4));
-    if (target.empty()) return {StatusCode::invalid_argument, "URI " + quote_text(uri) + " names no file (use oni:FILE)"};
+    if (target.empty())
+      return {StatusCode::invalid_argument, "URI " + quote_text(uri) + " names no file (use oni:FILE)"};
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(target, ec)) return {StatusCode::not_found, escape_text(target) + ": no such file"};
+    if (!std::filesystem::is_regular_file(target, ec))
+      return {StatusCode::not_found, escape_text(target) + ": no such file"};
     d.file = true;
   } else {
-    return {StatusCode::invalid_argument, "URI " + quote_text(uri) + " is not an OpenNI2 URI (openni2, openni2:URI or oni:FILE)"};
+    return {StatusCode::invalid_argument,
+            "URI " + quote_text(uri) + " is not an OpenNI2 URI (openni2, openni2:URI or oni:FILE)"};
   }
   if (Status s = d.openni_ref.acquire(); !s) return s;
 
   if (d.device.open(target.empty() ? openni::ANY_DEVICE : target.c_str()) != openni::STATUS_OK) {
     const std::string detail = with_detail("");
-    if (d.file) return {StatusCode::corrupt_data, escape_text(target) + ": OpenNI2 cannot play this recording" + detail};
+    if (d.file)
+      return {StatusCode::corrupt_data, escape_text(target) + ": OpenNI2 cannot play this recording" + detail};
     openni::Array<openni::DeviceInfo> devices;
     openni::OpenNI::enumerateDevices(&devices);
     if (devices.getSize() == 0)
-      return {StatusCode::not_found,
-              "openni2: no device found (is the camera plugged in, and the libopenni2-0 udev rule installed?)" + detail};
+      return {
+          StatusCode::not_found,
+          "openni2: no device found (is the camera plugged in, and the libopenni2-0 udev rule installed?)" + detail};
     return {StatusCode::not_found, "openni2: cannot open device " + quote_text(target) + detail};
   }
   d.device_uri = d.device.getDeviceInfo().getUri();
@@ -373,21 +380,23 @@ Status OpenNI2DepthSensor::read_for(DepthFrame& slot, int timeout_ms) {
   const int h = d.mode.height;
   if (slot.depth_mm.width() != w || slot.depth_mm.height() != h) {
     return {StatusCode::invalid_argument, "openni2: slot is " + std::to_string(slot.depth_mm.width()) + "x" +
-                                              std::to_string(slot.depth_mm.height()) + ", mode is " + to_string(d.mode) +
-                                              " (DepthFrame::allocate(mode()))"};
+                                              std::to_string(slot.depth_mm.height()) + ", mode is " +
+                                              to_string(d.mode) + " (DepthFrame::allocate(mode()))"};
   }
   if (d.file && d.total_frames > 0 && d.frames_seen >= d.total_frames) {
-    return {StatusCode::end_of_stream, "openni2: end of " + d.name() + " after " + std::to_string(d.frames_read) + " frames"};
+    return {StatusCode::end_of_stream,
+            "openni2: end of " + d.name() + " after " + std::to_string(d.frames_read) + " frames"};
   }
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(std::max(timeout_ms, 0));
   openni::VideoStream* streams[] = {&d.depth};
   for (;;) {
     if (d.gone) {
       d.ever_gone = true;
-      return {StatusCode::disconnected, "openni2: " + d.name() + " disconnected after " + std::to_string(d.frames_read) +
-                                            " frames"};
+      return {StatusCode::disconnected,
+              "openni2: " + d.name() + " disconnected after " + std::to_string(d.frames_read) + " frames"};
     }
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    const auto left =
+        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0 && timeout_ms > 0) {
       return {StatusCode::timeout, "openni2: no frame from " + d.name() + " in " + std::to_string(timeout_ms) + " ms"};
     }
@@ -398,7 +407,8 @@ Status OpenNI2DepthSensor::read_for(DepthFrame& slot, int timeout_ms) {
       if (timeout_ms <= 0) return {StatusCode::timeout, "openni2: no frame ready from " + d.name()};
       continue;
     }
-    if (rc != openni::STATUS_OK) return {StatusCode::io_error, with_detail("openni2: " + d.name() + ": waiting for a frame failed")};
+    if (rc != openni::STATUS_OK)
+      return {StatusCode::io_error, with_detail("openni2: " + d.name() + ": waiting for a frame failed")};
     if (d.depth.readFrame(&d.frame) != openni::STATUS_OK)
       return {StatusCode::io_error, with_detail("openni2: " + d.name() + ": reading a frame failed")};
     ++d.frames_seen;
@@ -412,7 +422,8 @@ Status OpenNI2DepthSensor::read_for(DepthFrame& slot, int timeout_ms) {
     if (!whole) {
       ++d.counters.corrupt_dropped;  // short, cropped or of another mode: never passed on
       if (d.file && d.total_frames > 0 && d.frames_seen >= d.total_frames) {
-        return {StatusCode::end_of_stream, "openni2: end of " + d.name() + " after " + std::to_string(d.frames_read) + " frames"};
+        return {StatusCode::end_of_stream,
+                "openni2: end of " + d.name() + " after " + std::to_string(d.frames_read) + " frames"};
       }
       continue;
     }
@@ -438,7 +449,8 @@ Status OpenNI2DepthSensor::read_for(DepthFrame& slot, int timeout_ms) {
         const std::size_t crow = static_cast<std::size_t>(d.color_mode.width) * 3;
         for (int y = 0; y < d.color_mode.height; ++y) {
           std::memcpy(reinterpret_cast<unsigned char*>(slot.color.data()) + static_cast<std::size_t>(y) * crow,
-                      csrc + static_cast<std::size_t>(y) * static_cast<std::size_t>(d.color_frame.getStrideInBytes()), crow);
+                      csrc + static_cast<std::size_t>(y) * static_cast<std::size_t>(d.color_frame.getStrideInBytes()),
+                      crow);
         }
         slot.has_color = true;
       }
@@ -456,7 +468,8 @@ Status OpenNI2DepthSensor::intrinsics(pipe::Intrinsics& out) const {
 Status OpenNI2DepthSensor::list_color_modes(std::vector<DepthMode>& out) const {
   out.clear();
   if (Status s = impl_->check_open("list_color_modes()"); !s) return s;
-  if (impl_->color_modes.empty()) return {StatusCode::unsupported, "openni2: " + impl_->name() + " has no colour stream"};
+  if (impl_->color_modes.empty())
+    return {StatusCode::unsupported, "openni2: " + impl_->name() + " has no colour stream"};
   out = impl_->color_modes;
   return Status::ok();
 }
@@ -496,13 +509,15 @@ Status OpenNI2DepthSensor::set_depth_to_color_registration(bool on) {
   Impl& d = *impl_;
   if (Status s = d.check_open("set_depth_to_color_registration()"); !s) return s;
   if (d.started) return {StatusCode::invalid_argument, "openni2: registration set while started; stop() first"};
-  const openni::ImageRegistrationMode want = on ? openni::IMAGE_REGISTRATION_DEPTH_TO_COLOR : openni::IMAGE_REGISTRATION_OFF;
+  const openni::ImageRegistrationMode want =
+      on ? openni::IMAGE_REGISTRATION_DEPTH_TO_COLOR : openni::IMAGE_REGISTRATION_OFF;
   if (!d.device.isImageRegistrationModeSupported(want)) {
     if (!on) return Status::ok();
     return {StatusCode::unsupported, "openni2: " + d.name() + " cannot register depth to colour"};
   }
   if (d.device.setImageRegistrationMode(want) != openni::STATUS_OK)
-    return {StatusCode::io_error, with_detail("openni2: " + d.name() + ": setting depth-to-colour registration failed")};
+    return {StatusCode::io_error,
+            with_detail("openni2: " + d.name() + ": setting depth-to-colour registration failed")};
   return Status::ok();
 }
 

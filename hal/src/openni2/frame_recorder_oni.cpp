@@ -7,8 +7,8 @@
 #include <cstdio>
 #include <thread>
 
-#include "hal/openni2/depth_sensor_openni2.hpp"
 #include "base/quote.hpp"
+#include "hal/openni2/depth_sensor_openni2.hpp"
 
 namespace sf::hal::openni2 {
 
@@ -19,7 +19,7 @@ struct OniFrameRecorder::Impl {
   bool have_base = false;
   std::uint64_t base_us = 0;  // the first written frame's device time
   std::uint64_t frames = 0;
-  DepthFrame first;           // its pixels, to find it in the file (sized at open())
+  DepthFrame first;  // its pixels, to find it in the file (sized at open())
 };
 
 OniFrameRecorder::OniFrameRecorder() : impl_(std::make_unique<Impl>()) {}
@@ -43,8 +43,10 @@ Status OniFrameRecorder::open(const std::string& path, DepthSensor& source) {
   d.frames = 0;
   d.first.allocate(sensor->mode());
   if (d.recorder.create(path.c_str()) != openni::STATUS_OK)
-    return {StatusCode::io_error, "oni: cannot create " + escape_text(path) + " (OpenNI2: " + escape_text(openni::OpenNI::getExtendedError()) + ")"};
-  if (d.recorder.attach(*sensor->depth_stream(), false) != openni::STATUS_OK || d.recorder.start() != openni::STATUS_OK) {
+    return {StatusCode::io_error, "oni: cannot create " + escape_text(path) +
+                                      " (OpenNI2: " + escape_text(openni::OpenNI::getExtendedError()) + ")"};
+  if (d.recorder.attach(*sensor->depth_stream(), false) != openni::STATUS_OK ||
+      d.recorder.start() != openni::STATUS_OK) {
     d.recorder.destroy();
     return {StatusCode::io_error, "oni: cannot record the depth stream to " + escape_text(path)};
   }
@@ -83,7 +85,8 @@ Status OniFrameRecorder::close() {
   std::uint64_t offset_us = 0;
   {
     OpenNI2DepthSensor check;
-    if (Status s = check.open("oni:" + d.path); !s) return {StatusCode::io_error, "oni: the recording does not play back: " + s.message()};
+    if (Status s = check.open("oni:" + d.path); !s)
+      return {StatusCode::io_error, "oni: the recording does not play back: " + s.message()};
     if (check.stream_length() < d.frames) {
       return {StatusCode::io_error, "oni: " + name + " holds " + std::to_string(check.stream_length()) + " frames, " +
                                         std::to_string(d.frames) + " were written"};

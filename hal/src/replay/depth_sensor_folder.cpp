@@ -66,8 +66,8 @@ Status FolderDepthSensor::open(std::string_view uri) {
     if (found[i].number == found[i - 1].number) {
       return {StatusCode::corrupt_data, escape_text(dir.string()) + ": " +
                                             escape_text(found[i - 1].depth.filename().string()) + " and " +
-                                            escape_text(found[i].depth.filename().string()) +
-                                            " are both frame " + std::to_string(found[i].number)};
+                                            escape_text(found[i].depth.filename().string()) + " are both frame " +
+                                            std::to_string(found[i].number)};
     }
   }
 

@@ -27,9 +27,9 @@ Status ReplayDepthSensor::begin_open(std::string_view uri, std::string& dir) {
   dir = std::string(uri.substr(prefix.size()));
   if (dir.empty()) return {StatusCode::invalid_argument, "URI " + quote_text(uri) + " names no directory"};
   if (!std::isfinite(raw_per_metre_) || raw_per_metre_ <= 0) {
-    return {StatusCode::invalid_argument,
-            std::string(scheme_) + ": depth scale (raw units per metre) must be positive, got " +
-                std::to_string(raw_per_metre_)};
+    return {StatusCode::invalid_argument, std::string(scheme_) +
+                                              ": depth scale (raw units per metre) must be positive, got " +
+                                              std::to_string(raw_per_metre_)};
   }
   std::error_code ec;
   if (!std::filesystem::is_directory(dir, ec)) {
@@ -123,9 +123,8 @@ Status ReplayDepthSensor::read(DepthFrame& slot) {
   if (!started_) return {StatusCode::not_started, std::string(scheme_) + ": read() before start()"};
   if (slot.depth_mm.width() != mode_.width || slot.depth_mm.height() != mode_.height) {
     return {StatusCode::invalid_argument, std::string(scheme_) + ": slot is " +
-                                              mode_text(slot.depth_mm.width(), slot.depth_mm.height()) +
-                                              ", mode is " + mode_text(mode_.width, mode_.height) +
-                                              " (DepthFrame::allocate(mode()))"};
+                                              mode_text(slot.depth_mm.width(), slot.depth_mm.height()) + ", mode is " +
+                                              mode_text(mode_.width, mode_.height) + " (DepthFrame::allocate(mode()))"};
   }
   if (next_ >= frames_.size()) {
     return {StatusCode::end_of_stream,

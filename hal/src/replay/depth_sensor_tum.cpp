@@ -57,8 +57,8 @@ Status read_depth_list(const fs::path& dir, std::vector<ReplayFrame>& frames) {
       return {StatusCode::corrupt_data, lines.where() + ": '" + printable(stamp) + "' is not a timestamp"};
     }
     if (!frames.empty() && !(t > frames.back().timestamp_s)) {
-      return {StatusCode::corrupt_data, lines.where() + ": timestamp " + printable(stamp) +
-                                            " is not after the previous frame's"};
+      return {StatusCode::corrupt_data,
+              lines.where() + ": timestamp " + printable(stamp) + " is not after the previous frame's"};
     }
     const fs::path png = dir / fs::path(std::string(file));
     std::error_code ec;

@@ -19,7 +19,8 @@ namespace fs = std::filesystem;
 namespace {
 
 Status io_error(const std::string& path, const char* what, int err) {
-  return {StatusCode::io_error, escape_text(path) + ": " + what + (err != 0 ? std::string(": ") + std::strerror(err) : "")};
+  return {StatusCode::io_error,
+          escape_text(path) + ": " + what + (err != 0 ? std::string(": ") + std::strerror(err) : "")};
 }
 
 void on_png_error(png_structp png, png_const_charp) { png_longjmp(png, 1); }
@@ -52,8 +53,9 @@ bool encode(std::FILE* file, const pipe::DepthImage& depth, png_bytep* rows) {
 Status write_png16(const std::string& path, const pipe::DepthImage& depth) {
   std::vector<png_bytep> rows(static_cast<std::size_t>(depth.height()));
   for (int y = 0; y < depth.height(); ++y)
-    rows[static_cast<std::size_t>(y)] = reinterpret_cast<png_bytep>(const_cast<std::uint16_t*>(depth.data()) +
-                                                                    static_cast<std::size_t>(y) * static_cast<std::size_t>(depth.width()));
+    rows[static_cast<std::size_t>(y)] =
+        reinterpret_cast<png_bytep>(const_cast<std::uint16_t*>(depth.data()) +
+                                    static_cast<std::size_t>(y) * static_cast<std::size_t>(depth.width()));
   std::FILE* file = std::fopen(path.c_str(), "wb");
   if (file == nullptr) return io_error(path, "cannot create", errno);
   const bool ok = encode(file, depth, rows.data());
@@ -68,7 +70,8 @@ Status FolderFrameRecorder::open(const std::string& dir, DepthSensor& source) {
   dir_ = dir;
   std::error_code ec;
   if (fs::exists(dir, ec)) {
-    if (!fs::is_directory(dir, ec)) return {StatusCode::invalid_argument, escape_text(dir) + ": exists and is not a directory"};
+    if (!fs::is_directory(dir, ec))
+      return {StatusCode::invalid_argument, escape_text(dir) + ": exists and is not a directory"};
     if (!fs::is_empty(dir, ec)) return {StatusCode::invalid_argument, escape_text(dir) + ": directory is not empty"};
   } else if (!fs::create_directory(dir, ec)) {
     return {StatusCode::io_error, escape_text(dir) + ": cannot create directory: " + ec.message()};
@@ -81,8 +84,8 @@ Status FolderFrameRecorder::open(const std::string& dir, DepthSensor& source) {
   const std::string path = (fs::path(dir) / "camera-intrinsics.txt").string();
   std::FILE* file = std::fopen(path.c_str(), "w");
   if (file == nullptr) return io_error(path, "cannot create", errno);
-  const int n = std::fprintf(file, "%.9g 0 %.9g\n0 %.9g %.9g\n0 0 1\n", static_cast<double>(K.fx), static_cast<double>(K.cx),
-                             static_cast<double>(K.fy), static_cast<double>(K.cy));
+  const int n = std::fprintf(file, "%.9g 0 %.9g\n0 %.9g %.9g\n0 0 1\n", static_cast<double>(K.fx),
+                             static_cast<double>(K.cx), static_cast<double>(K.fy), static_cast<double>(K.cy));
   if (std::fclose(file) != 0 || n < 0) return io_error(path, "cannot write", errno);
   open_ = true;
   return Status::ok();

@@ -252,10 +252,8 @@ Status decode_file(const char* path, DecodeJob& job, Arena& arena, std::vector<u
 
   switch (job.outcome) {
     case Outcome::ok: return Status::ok();
-    case Outcome::not_png:
-      return {StatusCode::corrupt_data, escape_text(path) + ": not a PNG file (bad signature)"};
-    case Outcome::truncated:
-      return {StatusCode::corrupt_data, escape_text(path) + ": truncated PNG (file ends early)"};
+    case Outcome::not_png: return {StatusCode::corrupt_data, escape_text(path) + ": not a PNG file (bad signature)"};
+    case Outcome::truncated: return {StatusCode::corrupt_data, escape_text(path) + ": truncated PNG (file ends early)"};
     case Outcome::read_error:
       return {StatusCode::io_error, escape_text(path) + ": read failed: " + std::strerror(job.file.err)};
     case Outcome::libpng_error:
@@ -266,8 +264,7 @@ Status decode_file(const char* path, DecodeJob& job, Arena& arena, std::vector<u
     case Outcome::wrong_size:
       return {StatusCode::corrupt_data, escape_text(path) + " is " + std::to_string(job.width) + "x" +
                                             std::to_string(job.height) + ", expected " +
-                                            std::to_string(job.expect_width) + "x" +
-                                            std::to_string(job.expect_height)};
+                                            std::to_string(job.expect_width) + "x" + std::to_string(job.expect_height)};
   }
   return {StatusCode::corrupt_data, escape_text(path) + ": unreadable PNG"};
 }
@@ -293,7 +290,8 @@ Status PngDepthDecoder::decode(const char* path, pipe::ImageView<std::uint16_t> 
                                               std::to_string(state_->rows.size()) + " lines, image has " +
                                               std::to_string(dst.height) + " (call reserve_rows at open)"};
   }
-  for (int y = 0; y < dst.height; ++y) state_->rows[static_cast<std::size_t>(y)] = reinterpret_cast<png_bytep>(dst.row(y));
+  for (int y = 0; y < dst.height; ++y)
+    state_->rows[static_cast<std::size_t>(y)] = reinterpret_cast<png_bytep>(dst.row(y));
   DecodeJob job;
   job.expect_width = dst.width;
   job.expect_height = dst.height;

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <array>
-#include <charconv>
 #include <cfloat>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -17,7 +17,7 @@ namespace sf::hal::replay {
 
 bool parse_double(std::string_view token, double& out) {
   if (!token.empty() && token.front() == '+') {
-    token.remove_prefix(1);  // from_chars refuses a leading '+'...
+    token.remove_prefix(1);                                    // from_chars refuses a leading '+'...
     if (!token.empty() && token.front() == '-') return false;  // ...but would read "+-1" as -1
   }
   if (token.empty()) return false;
@@ -49,8 +49,7 @@ Status read_numbers(const std::filesystem::path& file, std::array<double, kMax>&
     while (next_token(line, pos, token)) {
       double v = 0;
       if (!parse_double(token, v)) {
-        return {StatusCode::corrupt_data,
-                lines.where() + ": '" + printable(token) + "' is not a number"};
+        return {StatusCode::corrupt_data, lines.where() + ": '" + printable(token) + "' is not a number"};
       }
       if (count < kMax) values[count] = v;
       ++count;
@@ -82,8 +81,7 @@ Status read_camera_intrinsics(const std::filesystem::path& file, CameraMatrix& o
   if (Status s = read_numbers(file, m, count); !s) return s;
   const std::string name = escape_text(file.string());
   if (count != 9) {
-    return {StatusCode::corrupt_data,
-            name + ": expected 9 numbers (a 3x3 matrix), found " + std::to_string(count)};
+    return {StatusCode::corrupt_data, name + ": expected 9 numbers (a 3x3 matrix), found " + std::to_string(count)};
   }
   for (double v : m) {
     if (!std::isfinite(v)) return {StatusCode::corrupt_data, name + ": values must be finite"};
@@ -113,8 +111,7 @@ Status read_pose_4x4(const std::filesystem::path& file, pipe::Pose& T_world_from
   if (Status s = read_numbers(file, m, count); !s) return s;
   const std::string name = escape_text(file.string());
   if (count != 16) {
-    return {StatusCode::corrupt_data,
-            name + ": expected 16 numbers (a 4x4 matrix), found " + std::to_string(count)};
+    return {StatusCode::corrupt_data, name + ": expected 16 numbers (a 4x4 matrix), found " + std::to_string(count)};
   }
   if (!std::all_of(m.begin(), m.end(), [](double v) { return std::isfinite(v); })) {
     return Status::ok();  // the dataset's mark for a frame without a pose
@@ -179,8 +176,8 @@ Status read_tum_trajectory(const std::filesystem::path& file, std::vector<TimedP
 }
 
 std::ptrdiff_t nearest_pose(const std::vector<TimedPose>& poses, double t_s, double max_gap_s) {
-  const auto after = std::lower_bound(poses.begin(), poses.end(), t_s,
-                                      [](const TimedPose& p, double t) { return p.timestamp_s < t; });
+  const auto after =
+      std::lower_bound(poses.begin(), poses.end(), t_s, [](const TimedPose& p, double t) { return p.timestamp_s < t; });
   std::ptrdiff_t best = -1;
   double best_gap = max_gap_s;
   if (after != poses.end() && after->timestamp_s - t_s <= best_gap) {

@@ -40,8 +40,7 @@ Status parse_script_line(std::string_view line, std::string_view name, std::size
                          bool& has_step) {
   has_step = false;
   auto bad = [&](std::string what) { return Status{StatusCode::invalid_argument, where(name, line_no) + what}; };
-  if (line.size() > kMaxScriptLine)
-    return bad("line is longer than " + std::to_string(kMaxScriptLine) + " characters");
+  if (line.size() > kMaxScriptLine) return bad("line is longer than " + std::to_string(kMaxScriptLine) + " characters");
   const std::size_t hash = line.find('#');
   std::string_view rest = line.substr(0, hash);
 

@@ -65,7 +65,8 @@ Status ButtonsSim::open(const std::string& path) {
     if (fd < 0) return io_error("open", path);
     return open_stream(fd, path, true);
   }
-  if (S_ISDIR(st.st_mode)) return {StatusCode::invalid_argument, "buttons: script " + quote_text(path) + " is a directory"};
+  if (S_ISDIR(st.st_mode))
+    return {StatusCode::invalid_argument, "buttons: script " + quote_text(path) + " is a directory"};
   if (static_cast<std::size_t>(st.st_size) > kMaxScriptBytes)
     return {StatusCode::invalid_argument, "buttons: script " + quote_text(path) + " is larger than 1 MiB"};
   std::ifstream in(path, std::ios::binary);

@@ -45,9 +45,10 @@ Status LedsSim::set(Led led, const LedState& state) {
   slot.since_ms = now;
   changes_.push_back({now - start_ms_, led, state});
   if (log_ != nullptr) {
-    int written = state.mode == LedMode::blink
-                      ? std::fprintf(log_, "%" PRId64 " %s blink %d\n", now - start_ms_, to_string(led), state.period_ms)
-                      : std::fprintf(log_, "%" PRId64 " %s %s\n", now - start_ms_, to_string(led), to_string(state.mode));
+    int written =
+        state.mode == LedMode::blink
+            ? std::fprintf(log_, "%" PRId64 " %s blink %d\n", now - start_ms_, to_string(led), state.period_ms)
+            : std::fprintf(log_, "%" PRId64 " %s %s\n", now - start_ms_, to_string(led), to_string(state.mode));
     if (written < 0 || std::fflush(log_) != 0)
       return {StatusCode::io_error, "leds: cannot write log " + quote_text(log_path_) + ": " + std::strerror(errno)};
   }

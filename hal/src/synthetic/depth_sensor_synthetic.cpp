@@ -13,8 +13,7 @@ namespace sf::hal::synthetic {
 namespace {
 
 constexpr std::size_t kMaxFrames = 1000000;
-constexpr std::array<std::string_view, 7> kKeys = {"noise", "axial", "quantise", "grazing",
-                                                    "edges", "seed", "frames"};
+constexpr std::array<std::string_view, 7> kKeys = {"noise", "axial", "quantise", "grazing", "edges", "seed", "frames"};
 
 Status bad(std::string message) { return {StatusCode::invalid_argument, "synthetic: " + std::move(message)}; }
 
@@ -126,7 +125,9 @@ Status SyntheticDepthSensor::enumerate(std::vector<SensorInfo>& out) {
   out.clear();
   for (const std::string_view name : SyntheticScene::names()) {
     out.push_back({std::string(kScheme) + std::string(name),
-                   "Synthetic " + std::string(name) + " scene (Kinect v1 noise model)", {kMode}, {}});
+                   "Synthetic " + std::string(name) + " scene (Kinect v1 noise model)",
+                   {kMode},
+                   {}});
   }
   return Status::ok();
 }
@@ -179,8 +180,7 @@ Status SyntheticDepthSensor::read(DepthFrame& slot) {
   }
   const std::size_t frame = next_frame_;
   const pipe::Pose T_world_from_cam = scene_.T_world_from_cam(frame);
-  if (Status s = scene_.render(T_world_from_cam, kinect_intrinsics(), options_.noise, rng_, exact_,
-                               slot.depth_mm);
+  if (Status s = scene_.render(T_world_from_cam, kinect_intrinsics(), options_.noise, rng_, exact_, slot.depth_mm);
       !s) {
     return s;
   }

@@ -12,8 +12,8 @@ namespace {
 
 using Eigen::Vector3d;
 
-constexpr double kTMin = 1e-9;            // hits nearer than this along the ray are ignored
-constexpr double kTraceEpsilon = 1e-7;    // sphere tracing stops this close to the torus
+constexpr double kTMin = 1e-9;          // hits nearer than this along the ray are ignored
+constexpr double kTraceEpsilon = 1e-7;  // sphere tracing stops this close to the torus
 constexpr int kTraceMaxSteps = 256;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
@@ -185,9 +185,7 @@ Vector3d world_extent(const SyntheticScene::Primitive& prim) {
     switch (prim.kind) {
       case SyntheticScene::Kind::box: e[i] = R.row(i).cwiseAbs().transpose().dot(prim.size); break;
       case SyntheticScene::Kind::sphere: e[i] = prim.size.x(); break;
-      case SyntheticScene::Kind::cylinder:
-        e[i] = std::abs(axis[i]) * prim.size.y() + prim.size.x() * across;
-        break;
+      case SyntheticScene::Kind::cylinder: e[i] = std::abs(axis[i]) * prim.size.y() + prim.size.x() * across; break;
       case SyntheticScene::Kind::torus: e[i] = prim.size.x() * across + prim.size.y(); break;
     }
   }
@@ -249,14 +247,14 @@ void build_tabletop(Builder& b) {
 // Scene frame: z up, origin at the centre of the turntable's top. The figure has parts on
 // every side at different heights so that no rotation maps it onto itself.
 void build_turntable(Builder& b) {
-  b.cylinder(make_pose({0.0, 0.0, -0.015}), 0.26, 0.015);                        // platter
-  b.cylinder(make_pose({0.0, 0.0, -0.12}), 0.14, 0.10);                          // plinth
-  b.box(make_pose({0.0, 0.0, 0.13}), {0.08, 0.055, 0.135});                      // body
-  b.sphere({0.015, 0.0, 0.32}, 0.068);                                           // head
-  b.cylinder(make_pose({0.155, 0.0, 0.19}, rot(90.0, Vector3d::UnitY())), 0.03, 0.10);     // arm
-  b.torus(make_pose({-0.125, 0.0, 0.16}, rot(90.0, Vector3d::UnitX())), 0.068, 0.019);    // handle
-  b.box(make_pose({0.055, -0.095, 0.022}, rot(30.0, kZ)), {0.068, 0.047, 0.027}); // foot
-  b.cylinder(make_pose({-0.16, 0.135, 0.083}), 0.027, 0.088);                    // post
+  b.cylinder(make_pose({0.0, 0.0, -0.015}), 0.26, 0.015);                               // platter
+  b.cylinder(make_pose({0.0, 0.0, -0.12}), 0.14, 0.10);                                 // plinth
+  b.box(make_pose({0.0, 0.0, 0.13}), {0.08, 0.055, 0.135});                             // body
+  b.sphere({0.015, 0.0, 0.32}, 0.068);                                                  // head
+  b.cylinder(make_pose({0.155, 0.0, 0.19}, rot(90.0, Vector3d::UnitY())), 0.03, 0.10);  // arm
+  b.torus(make_pose({-0.125, 0.0, 0.16}, rot(90.0, Vector3d::UnitX())), 0.068, 0.019);  // handle
+  b.box(make_pose({0.055, -0.095, 0.022}, rot(30.0, kZ)), {0.068, 0.047, 0.027});       // foot
+  b.cylinder(make_pose({-0.16, 0.135, 0.083}), 0.027, 0.088);                           // post
 }
 
 constexpr std::array<std::string_view, 2> kSceneNames = {"tabletop", "turntable"};
@@ -272,8 +270,8 @@ pipe::Pose OrbitTrajectory::T_scene_from_cam(double time_s) const {
   const double yaw = deg_to_rad(yaw_rate_deg_s * time_s + yaw_swing_deg * yaw_swing);
   const double elevation = deg_to_rad(elevation_deg + elevation_swing_deg * elev_swing);
   const Vector3d centre =
-      target_scene + distance_m * Vector3d(std::sin(yaw) * std::cos(elevation),
-                                           -std::cos(yaw) * std::cos(elevation), std::sin(elevation));
+      target_scene + distance_m * Vector3d(std::sin(yaw) * std::cos(elevation), -std::cos(yaw) * std::cos(elevation),
+                                           std::sin(elevation));
   const Vector3d forward = (target_scene - centre).normalized();
   const Vector3d right = forward.cross(Vector3d::UnitZ()).normalized();
   const Vector3d down = forward.cross(right);
@@ -307,8 +305,7 @@ Status SyntheticScene::make(std::string_view name, SyntheticScene& out) {
   } else {
     std::string known;
     for (const std::string_view n : kSceneNames) known += (known.empty() ? "" : ", ") + std::string(n);
-    return {StatusCode::not_found,
-            "synthetic: unknown scene '" + std::string(name) + "' (known: " + known + ")"};
+    return {StatusCode::not_found, "synthetic: unknown scene '" + std::string(name) + "' (known: " + known + ")"};
   }
   scene.name_ = name == kSceneNames[0] ? kSceneNames[0] : kSceneNames[1];
   scene.trajectory_ = orbit;
@@ -356,16 +353,14 @@ Status SyntheticScene::add_sphere(const Eigen::Vector3d& centre_world, double ra
   return add(Kind::sphere, make_pose(centre_world), {radius_m, 0.0, 0.0});
 }
 
-Status SyntheticScene::add_cylinder(const pipe::Pose& T_world_from_cylinder, double radius_m,
-                                    double half_height_m) {
+Status SyntheticScene::add_cylinder(const pipe::Pose& T_world_from_cylinder, double radius_m, double half_height_m) {
   if (!(radius_m > 0.0) || !(half_height_m > 0.0)) {
     return {StatusCode::invalid_argument, "synthetic scene: cylinder radius and half height must be > 0"};
   }
   return add(Kind::cylinder, T_world_from_cylinder, {radius_m, half_height_m, 0.0});
 }
 
-Status SyntheticScene::add_torus(const pipe::Pose& T_world_from_torus, double major_radius_m,
-                                 double minor_radius_m) {
+Status SyntheticScene::add_torus(const pipe::Pose& T_world_from_torus, double major_radius_m, double minor_radius_m) {
   if (!(minor_radius_m > 0.0) || !(major_radius_m > minor_radius_m)) {
     return {StatusCode::invalid_argument, "synthetic scene: torus needs major radius > minor radius > 0"};
   }
@@ -380,8 +375,8 @@ double SyntheticScene::signed_distance(const Eigen::Vector3d& p_world) const {
   return best;
 }
 
-bool SyntheticScene::cast_ray(const Eigen::Vector3d& origin_world, const Eigen::Vector3d& direction_world,
-                              double t_max, RayHit& hit) const {
+bool SyntheticScene::cast_ray(const Eigen::Vector3d& origin_world, const Eigen::Vector3d& direction_world, double t_max,
+                              RayHit& hit) const {
   bool found = false;
   double best = t_max;
   for (const Primitive& prim : primitives_) {
@@ -418,19 +413,18 @@ namespace {
 
 // One primitive seen from this frame's camera; filled on the stack per frame.
 struct FramePrimitive {
-  V3 R_rows[3];       // rows of R_local_from_cam
-  V3 origin_local;    // the camera centre in the primitive's frame
-  V3 centre_cam;      // bounding-sphere centre in the camera frame
+  V3 R_rows[3];     // rows of R_local_from_cam
+  V3 origin_local;  // the camera centre in the primitive's frame
+  V3 centre_cam;    // bounding-sphere centre in the camera frame
   double bound_radius_sq;
   V3 size;
   SyntheticScene::Kind kind;
 };
 
 Status size_mismatch(const char* what, int width, int height, const pipe::Intrinsics& intrinsics) {
-  return {StatusCode::invalid_argument, std::string("synthetic render: ") + what + " is " +
-                                            std::to_string(width) + "x" + std::to_string(height) +
-                                            ", intrinsics are " + std::to_string(intrinsics.width) +
-                                            "x" + std::to_string(intrinsics.height)};
+  return {StatusCode::invalid_argument, std::string("synthetic render: ") + what + " is " + std::to_string(width) +
+                                            "x" + std::to_string(height) + ", intrinsics are " +
+                                            std::to_string(intrinsics.width) + "x" + std::to_string(intrinsics.height)};
 }
 
 }  // namespace
@@ -482,8 +476,8 @@ Status SyntheticScene::render_exact(const pipe::Pose& T_world_from_cam, const pi
           cos_incidence = std::abs(dot(n_local, dir_local)) / std::sqrt(dir_sq);
         }
       }
-      row[x] = best < kInf ? SurfaceSample{static_cast<float>(best), static_cast<float>(cos_incidence)}
-                           : SurfaceSample{};
+      row[x] =
+          best < kInf ? SurfaceSample{static_cast<float>(best), static_cast<float>(cos_incidence)} : SurfaceSample{};
     }
   }
   return Status::ok();

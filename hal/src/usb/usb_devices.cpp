@@ -26,9 +26,9 @@ struct Context {
 };
 
 Status libusb_failure(const std::string& what, int error) {
-  return {error == LIBUSB_ERROR_ACCESS ? StatusCode::io_error
+  return {error == LIBUSB_ERROR_ACCESS                                         ? StatusCode::io_error
           : error == LIBUSB_ERROR_NO_DEVICE || error == LIBUSB_ERROR_NOT_FOUND ? StatusCode::not_found
-                                                                                : StatusCode::io_error,
+                                                                               : StatusCode::io_error,
           what + ": " + libusb_strerror(static_cast<libusb_error>(error)) +
               (error == LIBUSB_ERROR_ACCESS ? " (install the udev rules; see docs/sensors.md, 'Permissions')" : "")};
 }

@@ -42,7 +42,8 @@ Status parse_uri(std::string_view uri, std::string& path, double& unit_mm) {
   const std::size_t q = rest.find('?');
   const std::string_view query = q == std::string_view::npos ? std::string_view() : rest.substr(q + 1);
   rest = rest.substr(0, q);
-  if (rest.empty()) return {StatusCode::invalid_argument, "URI " + quote_text(uri) + " names no device (v4l2:/dev/videoN)"};
+  if (rest.empty())
+    return {StatusCode::invalid_argument, "URI " + quote_text(uri) + " names no device (v4l2:/dev/videoN)"};
   path = std::string(rest);
   if (q == std::string_view::npos) return Status::ok();
   constexpr std::string_view kKey = "depth_unit_mm=";
@@ -62,7 +63,9 @@ Status parse_uri(std::string_view uri, std::string& path, double& unit_mm) {
 }  // namespace
 
 V4l2DepthSensor::V4l2DepthSensor(double depth_unit_mm, std::shared_ptr<V4l2Device> device, std::string dev_dir)
-    : dev_(std::move(device)), dev_dir_(std::move(dev_dir)), default_unit_mm_(depth_unit_mm),
+    : dev_(std::move(device)),
+      dev_dir_(std::move(dev_dir)),
+      default_unit_mm_(depth_unit_mm),
       depth_unit_mm_(depth_unit_mm) {}
 
 V4l2DepthSensor::~V4l2DepthSensor() { close_device(); }
@@ -120,9 +123,11 @@ Status V4l2DepthSensor::query_modes(int fd, const std::string& path, std::vector
   if (dev_->ioctl(fd, VIDIOC_QUERYCAP, &cap) < 0) {
     const int err = errno;
     if (err == ENOTTY) return {StatusCode::unsupported, where + ": not a V4L2 device"};
-    return {err == ENODEV ? StatusCode::disconnected : StatusCode::io_error, where + ": VIDIOC_QUERYCAP: " + errno_text(err)};
+    return {err == ENODEV ? StatusCode::disconnected : StatusCode::io_error,
+            where + ": VIDIOC_QUERYCAP: " + errno_text(err)};
   }
-  card.assign(reinterpret_cast<const char*>(cap.card), strnlen(reinterpret_cast<const char*>(cap.card), sizeof(cap.card)));
+  card.assign(reinterpret_cast<const char*>(cap.card),
+              strnlen(reinterpret_cast<const char*>(cap.card), sizeof(cap.card)));
   const std::uint32_t caps = (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
   if (!(caps & V4L2_CAP_VIDEO_CAPTURE))
     return {StatusCode::unsupported, where + " (" + escape_text(card) + ") is not a video capture node"};
@@ -232,7 +237,8 @@ Status V4l2DepthSensor::enumerate(std::vector<SensorInfo>& out) {
 }
 
 Status V4l2DepthSensor::open(std::string_view uri) {
-  if (streaming_) return {StatusCode::invalid_argument, "v4l2:" + escape_text(path_) + ": open() while started; stop() first"};
+  if (streaming_)
+    return {StatusCode::invalid_argument, "v4l2:" + escape_text(path_) + ": open() while started; stop() first"};
   std::string path;
   double unit = default_unit_mm_;
   if (Status s = parse_uri(uri, path, unit); !s) return s;
@@ -248,7 +254,8 @@ Status V4l2DepthSensor::open(std::string_view uri) {
   if (fd < 0) {
     const int err = errno;
     if (err == ENOENT) return {StatusCode::not_found, where + ": no such device"};
-    if (err == ENODEV || err == ENXIO) return {StatusCode::not_found, where + ": no device behind the node (unplugged?)"};
+    if (err == ENODEV || err == ENXIO)
+      return {StatusCode::not_found, where + ": no device behind the node (unplugged?)"};
     if (err == EACCES || err == EPERM)
       return {StatusCode::io_error, where + ": permission denied (add the user to the 'video' group)"};
     return {StatusCode::io_error, where + ": open: " + errno_text(err)};
@@ -322,10 +329,9 @@ Status V4l2DepthSensor::start() {
   if (dev_->ioctl(fd_, VIDIOC_S_FMT, &fmt) < 0) return failure("VIDIOC_S_FMT", errno);
   if (fmt.fmt.pix.pixelformat != fourcc_ || static_cast<int>(fmt.fmt.pix.width) != mode_.width ||
       static_cast<int>(fmt.fmt.pix.height) != mode_.height) {
-    return {StatusCode::invalid_argument, where + ": asked for " + to_string(mode_) + ", the driver set " +
-                                              std::to_string(fmt.fmt.pix.width) + "x" +
-                                              std::to_string(fmt.fmt.pix.height) + " " +
-                                              fourcc_text(fmt.fmt.pix.pixelformat)};
+    return {StatusCode::invalid_argument,
+            where + ": asked for " + to_string(mode_) + ", the driver set " + std::to_string(fmt.fmt.pix.width) + "x" +
+                std::to_string(fmt.fmt.pix.height) + " " + fourcc_text(fmt.fmt.pix.pixelformat)};
   }
   if (Status s = unpacker_.configure(mode_.format, mode_.width, mode_.height, fmt.fmt.pix.bytesperline, depth_unit_mm_);
       !s)
@@ -346,7 +352,8 @@ Status V4l2DepthSensor::start() {
   if (dev_->ioctl(fd_, VIDIOC_REQBUFS, &req) < 0) return failure("VIDIOC_REQBUFS", errno);
   if (req.count < 2) {
     release_buffers();
-    return {StatusCode::io_error, where + ": the driver gave " + std::to_string(req.count) + " buffers; streaming needs 2"};
+    return {StatusCode::io_error,
+            where + ": the driver gave " + std::to_string(req.count) + " buffers; streaming needs 2"};
   }
   buffers_.assign(req.count, Buffer{});
   for (std::uint32_t i = 0; i < req.count; ++i) {
@@ -436,7 +443,8 @@ Status V4l2DepthSensor::read_for(DepthFrame& slot, int timeout_ms) {
       return failure("poll", err);
     }
     if (n == 0)
-      return {StatusCode::timeout, "v4l2:" + escape_text(path) + ": no frame within " + std::to_string(timeout_ms) + " ms"};
+      return {StatusCode::timeout,
+              "v4l2:" + escape_text(path) + ": no frame within " + std::to_string(timeout_ms) + " ms"};
     const bool poll_error = (revents & (POLLERR | POLLHUP | POLLNVAL)) != 0;
     if (poll_error && device_gone()) return lost("poll");
 
@@ -448,7 +456,8 @@ Status V4l2DepthSensor::read_for(DepthFrame& slot, int timeout_ms) {
       if (err == EINTR) continue;
       if (err == EAGAIN) {
         if (poll_error)
-          return {StatusCode::io_error, "v4l2:" + escape_text(path) + ": poll reported an error and no buffer is ready"};
+          return {StatusCode::io_error,
+                  "v4l2:" + escape_text(path) + ": poll reported an error and no buffer is ready"};
         if (timeout_ms >= 0 && Clock::now() >= deadline)
           return {StatusCode::timeout,
                   "v4l2:" + escape_text(path) + ": no frame within " + std::to_string(timeout_ms) + " ms"};
@@ -458,8 +467,8 @@ Status V4l2DepthSensor::read_for(DepthFrame& slot, int timeout_ms) {
       return failure("VIDIOC_DQBUF", err);
     }
     if (buf.index >= buffers_.size())
-      return {StatusCode::io_error, "v4l2:" + escape_text(path) + ": driver returned buffer " + std::to_string(buf.index) +
-                                        " of " + std::to_string(buffers_.size())};
+      return {StatusCode::io_error, "v4l2:" + escape_text(path) + ": driver returned buffer " +
+                                        std::to_string(buf.index) + " of " + std::to_string(buffers_.size())};
     if ((buf.flags & V4L2_BUF_FLAG_ERROR) || buf.bytesused < unpacker_.min_bytes()) {
       ++counters_.corrupt_dropped;  // short or damaged: never passed on
       if (Status s = requeue(buf.index); !s) return s;

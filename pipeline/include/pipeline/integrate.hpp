@@ -8,7 +8,6 @@
 namespace sf::pipe {
 
 // depth_m: metres, 0 = invalid, at the resolution of K.
-void integrate(TsdfVolume& volume, ImageView<const float> depth_m, const Intrinsics& K,
-               const Pose& T_volume_from_cam);
+void integrate(TsdfVolume& volume, ImageView<const float> depth_m, const Intrinsics& K, const Pose& T_volume_from_cam);
 
 }  // namespace sf::pipe

@@ -10,7 +10,7 @@ namespace sf::pipe {
 
 struct Mesh {
   std::vector<Eigen::Vector3f> vertices;
-  std::vector<Eigen::Vector3f> normals;  // unit length, same count as vertices
+  std::vector<Eigen::Vector3f> normals;                 // unit length, same count as vertices
   std::vector<std::array<std::uint32_t, 3>> triangles;  // counter-clockwise seen from outside
 
   void clear() {

@@ -17,8 +17,8 @@
 #include "pipeline/fixed/maps_fast.hpp"
 #include "pipeline/fixed/preprocess_u16.hpp"
 #include "pipeline/fixed/pyramid_u16.hpp"
-#include "pipeline/kernels/simd_path.hpp"
 #include "pipeline/icp.hpp"
+#include "pipeline/kernels/simd_path.hpp"
 #include "pipeline/maps.hpp"
 #include "pipeline/mesh.hpp"
 #include "pipeline/preprocess.hpp"
@@ -39,10 +39,10 @@ struct StageTimes {
 };
 
 struct FrameResult {
-  TrackResult track;          // state ok on the first frame, which defines the world
+  TrackResult track;  // state ok on the first frame, which defines the world
   bool integrated = false;
-  bool raycast = false;       // the model maps were raycast from this frame's pose
-  int deadline_level = 0;     // the deadline policy's level for this frame (0 = full rate)
+  bool raycast = false;    // the model maps were raycast from this frame's pose
+  int deadline_level = 0;  // the deadline policy's level for this frame (0 = full rate)
   StageTimes times;
 };
 
@@ -102,7 +102,7 @@ class Pipeline {
   bool fixed() const { return config_.kernels == KernelEngine::fixed; }
   bool init_engine(const Intrinsics& input, std::string* error);
   // The steps of process() (pipeline.cpp).
-  TrackResult start_model() const;               // the first frame: whether it has the depth to start on
+  TrackResult start_model() const;                 // the first frame: whether it has the depth to start on
   TrackResult track_frame(const FramePlan& plan);  // later frames: ICP, or a search while lost
   // Integrates and raycasts as plan says (neither while lost; both on the first frame).
   void update_model(const FramePlan& plan, bool first, FrameResult& result, StageClock& clock);
@@ -138,9 +138,9 @@ class Pipeline {
   Pose T_world_from_volume_ = Pose::Identity();
   Pose T_volume_from_cam_ = Pose::Identity();
   Pose T_volume_from_model_cam_ = Pose::Identity();  // where model_ was raycast from
-  Pose velocity_ = Pose::Identity();  // last frame's motion, cam_prev_from_cam
-  int lost_streak_ = 0;               // frames lost in a row
-  bool model_at_last_pose_ = true;    // model_ was raycast from T_volume_from_cam_
+  Pose velocity_ = Pose::Identity();                 // last frame's motion, cam_prev_from_cam
+  int lost_streak_ = 0;                              // frames lost in a row
+  bool model_at_last_pose_ = true;                   // model_ was raycast from T_volume_from_cam_
   DeadlinePolicy deadline_;
   StageDelays test_delays_;
   StageProbe stage_probe_ = nullptr;

@@ -41,8 +41,7 @@ bool crop_depth_mm_to_m(DepthView in_mm, const CropParams& params, ImageView<flo
 // in must be an integer multiple of out in each axis (factor >= 1); see downsample_at.
 bool downsample_depth(ImageView<const float> in_m, float sigma_depth_m, ImageView<float> out_m);
 // Dilation then erosion by a (2r+1)^2 square; mask_scratch is the size of in. radius 0 copies.
-bool morph_close(ImageView<const float> in_m, int radius, ImageView<std::uint8_t> mask_scratch,
-                 ImageView<float> out_m);
+bool morph_close(ImageView<const float> in_m, int radius, ImageView<std::uint8_t> mask_scratch, ImageView<float> out_m);
 // Drops valid pixels within r (square window) of an invalid one. radius 0 copies.
 bool erode_invalid(ImageView<const float> in_m, int radius, ImageView<float> out_m);
 bool bilateral_filter(ImageView<const float> in_m, const BilateralParams& params, ImageView<float> out_m);
@@ -81,10 +80,10 @@ class Preprocessor {
   int input_height_ = 0;
   bool ready_ = false;
   LensUndistortion lens_;
-  Image<float> cropped_;        // input size
-  Image<float> reduced_;        // compute size, from here on
+  Image<float> cropped_;  // input size
+  Image<float> reduced_;  // compute size, from here on
   Image<float> closed_;
-  Image<std::uint8_t> dilated_; // close scratch
+  Image<std::uint8_t> dilated_;  // close scratch
   Image<float> depth_;
   Image<float> filtered_;
 };

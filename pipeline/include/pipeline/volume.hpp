@@ -40,7 +40,8 @@ class TsdfVolume {
 
   std::size_t index(int x, int y, int z) const {
     return (static_cast<std::size_t>(z) * static_cast<std::size_t>(config_.resolution.y()) +
-            static_cast<std::size_t>(y)) * static_cast<std::size_t>(config_.resolution.x()) +
+            static_cast<std::size_t>(y)) *
+               static_cast<std::size_t>(config_.resolution.x()) +
            static_cast<std::size_t>(x);
   }
   bool contains(int x, int y, int z) const {
@@ -56,7 +57,8 @@ class TsdfVolume {
 
   Eigen::Vector3f voxel_center(int x, int y, int z) const {
     return (Eigen::Vector3f(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)) +
-            Eigen::Vector3f::Constant(0.5f)).cwiseProduct(voxel_size_);
+            Eigen::Vector3f::Constant(0.5f))
+        .cwiseProduct(voxel_size_);
   }
 
   // Trilinear TSDF at a point of the volume frame. False where the 8 neighbours are not all

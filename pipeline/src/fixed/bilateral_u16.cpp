@@ -12,8 +12,8 @@ void bilateral_u16_scalar(ImageView<const std::uint16_t> in, const BilateralU16T
 
 }  // namespace detail
 
-bool bilateral_u16(ImageView<const std::uint16_t> in, const BilateralU16Tables& tables,
-                   ImageView<std::uint16_t> out, SimdPath path) {
+bool bilateral_u16(ImageView<const std::uint16_t> in, const BilateralU16Tables& tables, ImageView<std::uint16_t> out,
+                   SimdPath path) {
   if (in.empty() || out.empty() || in.stride < in.width || out.stride < out.width || in.width != out.width ||
       in.height != out.height || static_cast<const void*>(in.data) == static_cast<const void*>(out.data) ||
       tables.radius < 0 || tables.radius > kMaxBilateralRadius || tables.range[0] == 0)

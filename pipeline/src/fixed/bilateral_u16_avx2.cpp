@@ -12,8 +12,8 @@ namespace {
 
 // kShiftOne: weight_shift 1 (all but very wide windows and sigmas), an immediate shift.
 template <bool kShiftOne>
-__attribute__((target("avx2"))) int bilateral_row_avx2(ImageView<const std::uint16_t> in, int y, int x_begin,
-                                                        int x_end, const BilateralU16Tables& t, std::uint16_t* out) {
+__attribute__((target("avx2"))) int bilateral_row_avx2(ImageView<const std::uint16_t> in, int y, int x_begin, int x_end,
+                                                       const BilateralU16Tables& t, std::uint16_t* out) {
   const int r = t.radius;
   const int side = 2 * r + 1;
   const __m256i zero = _mm256_setzero_si256();
@@ -63,8 +63,7 @@ __attribute__((target("avx2"))) int bilateral_row_avx2(ImageView<const std::uint
 
 }  // namespace
 
-void bilateral_u16_avx2(ImageView<const std::uint16_t> in, const BilateralU16Tables& t,
-                        ImageView<std::uint16_t> out) {
+void bilateral_u16_avx2(ImageView<const std::uint16_t> in, const BilateralU16Tables& t, ImageView<std::uint16_t> out) {
   const int r = t.radius;
   const bool shift_one = t.weight_shift == 1;
   for (int y = 0; y < out.height; ++y) {

@@ -107,8 +107,8 @@ inline uint16x4_t finish4(uint16x4_t centre16, uint32x4_t weight_sum, int32x4_t 
   const float32x4_t magic = vdupq_n_f32(kRoundMagic);
   const int32x4_t centre = vreinterpretq_s32_u32(vmovl_u16(centre16));
   // An invalid centre may have no weight at all: divide by 1 there, the result is masked.
-  const float32x4_t quotient = vdivq_f32(vcvtq_f32_s32(weighted_offset_sum),
-                                         vcvtq_f32_u32(vmaxq_u32(weight_sum, vdupq_n_u32(1))));
+  const float32x4_t quotient =
+      vdivq_f32(vcvtq_f32_s32(weighted_offset_sum), vcvtq_f32_u32(vmaxq_u32(weight_sum, vdupq_n_u32(1))));
   const int32x4_t q = vcvtq_s32_f32(vsubq_f32(vaddq_f32(quotient, magic), magic));
   int32x4_t result = vminq_s32(vmaxq_s32(vaddq_s32(centre, q), vdupq_n_s32(0)), vdupq_n_s32(65535));
   result = vbicq_s32(result, vreinterpretq_s32_u32(vceqzq_s32(centre)));
@@ -166,7 +166,8 @@ void bilateral_rows(ImageView<const std::uint16_t> in, const BilateralU16Tables&
       const int lo = std::max(0, x - r), hi = std::min(w, x + kStep + r);
       for (int j = j_lo; j <= j_hi; ++j) {
         for (int c = 0; c < kPaddedRow; c += 8) vst1q_u16(padded[j] + c, vdupq_n_u16(0));
-        std::memcpy(padded[j] + (lo - (x - r)), rows[j] + lo, static_cast<std::size_t>(hi - lo) * sizeof(std::uint16_t));
+        std::memcpy(padded[j] + (lo - (x - r)), rows[j] + lo,
+                    static_cast<std::size_t>(hi - lo) * sizeof(std::uint16_t));
       }
       step<kR>(padded_rows, 0, j_lo, j_hi, r, in.row(y) + x, space, k, out_row + x);
     }
@@ -175,8 +176,7 @@ void bilateral_rows(ImageView<const std::uint16_t> in, const BilateralU16Tables&
 
 }  // namespace
 
-void bilateral_u16_neon(ImageView<const std::uint16_t> in, const BilateralU16Tables& t,
-                        ImageView<std::uint16_t> out) {
+void bilateral_u16_neon(ImageView<const std::uint16_t> in, const BilateralU16Tables& t, ImageView<std::uint16_t> out) {
   if (in.width < kStep) {
     bilateral_u16_scalar(in, t, out);
     return;

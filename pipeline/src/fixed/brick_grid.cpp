@@ -14,8 +14,8 @@ namespace sf::pipe {
 void BrickGrid::init(const TsdfVolume& volume) {
   const Eigen::Vector3i& n = volume.resolution();
   dims_ = (n.array() + (kSize - 1)).cwiseMax(0) / kSize;
-  const std::size_t count = static_cast<std::size_t>(dims_.x()) * static_cast<std::size_t>(dims_.y()) *
-                            static_cast<std::size_t>(dims_.z());
+  const std::size_t count =
+      static_cast<std::size_t>(dims_.x()) * static_cast<std::size_t>(dims_.y()) * static_cast<std::size_t>(dims_.z());
   min_sdf_.assign(count, static_cast<std::int16_t>(Voxel::kMaxRaw));
   observed_.assign(count, 0);
   negative_.assign(count, 0);
@@ -179,7 +179,8 @@ void BrickGrid::refresh_skip(Eigen::Vector3i lo, Eigen::Vector3i hi) {
   lo = lo.cwiseMax(0);
   hi = hi.cwiseMin(dims_ - Eigen::Vector3i::Ones());
   // The part of neighbour (dx, dy, dz) that cells based in a brick reach.
-  constexpr std::uint8_t kPartOf[2][2][2] = {{{kWhole, kFaceX}, {kFaceY, kEdgeXY}}, {{kFaceZ, kEdgeXZ}, {kEdgeYZ, kCorner}}};
+  constexpr std::uint8_t kPartOf[2][2][2] = {{{kWhole, kFaceX}, {kFaceY, kEdgeXY}},
+                                             {{kFaceZ, kEdgeXZ}, {kEdgeYZ, kCorner}}};
   for (int bz = lo.z(); bz <= hi.z(); ++bz)
     for (int by = lo.y(); by <= hi.y(); ++by)
       for (int bx = lo.x(); bx <= hi.x(); ++bx) {
@@ -187,7 +188,8 @@ void BrickGrid::refresh_skip(Eigen::Vector3i lo, Eigen::Vector3i hi) {
         for (int dz = 0; dz < 2; ++dz)
           for (int dy = 0; dy < 2; ++dy)
             for (int dx = 0; dx < 2; ++dx)
-              if (contains(bx + dx, by + dy, bz + dz) && (negative_[index(bx + dx, by + dy, bz + dz)] & kPartOf[dz][dy][dx]))
+              if (contains(bx + dx, by + dy, bz + dz) &&
+                  (negative_[index(bx + dx, by + dy, bz + dz)] & kPartOf[dz][dy][dx]))
                 skip = false;
         skip_[index(bx, by, bz)] = skip ? 1 : 0;
       }
@@ -203,7 +205,8 @@ void BrickGrid::refresh_skip(Eigen::Vector3i lo, Eigen::Vector3i hi) {
             for (int bx = sx * kS; bx < std::min((sx + 1) * kS, dims_.x()) && skip; ++bx)
               skip = skip_[index(bx, by, bz)] != 0;
         super_skip_[(static_cast<std::size_t>(sz) * static_cast<std::size_t>(super_dims_.y()) +
-                     static_cast<std::size_t>(sy)) * static_cast<std::size_t>(super_dims_.x()) +
+                     static_cast<std::size_t>(sy)) *
+                        static_cast<std::size_t>(super_dims_.x()) +
                     static_cast<std::size_t>(sx)] = skip ? 1 : 0;
       }
 }

@@ -39,7 +39,8 @@ inline bool row_at(const IcpPoints& pts, int i, const IcpModelView& model, const
   if (!(u > -0.5f && v > -0.5f && u < s.u_limit && v < s.v_limit)) return false;
   const int ui = static_cast<int>(u + kRoundBias);
   const int vi = static_cast<int>(v + kRoundBias);
-  const std::size_t idx = static_cast<std::size_t>(vi) * static_cast<std::size_t>(model.width) + static_cast<std::size_t>(ui);
+  const std::size_t idx =
+      static_cast<std::size_t>(vi) * static_cast<std::size_t>(model.width) + static_cast<std::size_t>(ui);
   const Eigen::Vector3f& vm = model.vertices[idx];
   const Eigen::Vector3f& nm = model.normals[idx];
   if (std::isnan(vm.x()) || std::isnan(nm.x())) return false;
@@ -81,7 +82,8 @@ constexpr ReduceFn kReduceNeon = nullptr;
 constexpr PackFn kPackNeon = nullptr;
 #endif
 
-IcpSums reduce_all_scalar(const IcpPoints& points, const IcpModelView& model, const IcpStep& step, bool normal_equations) {
+IcpSums reduce_all_scalar(const IcpPoints& points, const IcpModelView& model, const IcpStep& step,
+                          bool normal_equations) {
   IcpSums total;
   icp_fast::reduce_scalar(points, 0, points.count, model, step, normal_equations, total);
   return total;
@@ -223,7 +225,8 @@ int IcpFast::pack_level(const SurfaceMaps& live, int level, bool weight_by_depth
   if (path == SimdPath::neon && simd_path_available(path)) pack = kPackNeon;
   const int valid = pack != nullptr ? pack(live, weight_by_depth, out, n)
                                     : icp_fast::pack_scalar(live, 0, live.vertices.size(), weight_by_depth, out, n);
-  points_[static_cast<std::size_t>(level)] = {out[0], out[1], out[2], out[3], out[4], out[5], out[6], static_cast<int>(n)};
+  points_[static_cast<std::size_t>(level)] = {out[0], out[1], out[2], out[3],
+                                              out[4], out[5], out[6], static_cast<int>(n)};
   return valid;
 }
 
@@ -258,7 +261,8 @@ TrackResult IcpFast::track(const MapPyramid& frame, const MapPyramid& model, con
     const IcpModelView view = model_view(model.levels[l]);
     const int iterations = config.iterations_coarse_to_fine[MapPyramid::kLevels - 1 - l];
     for (int i = 0; i < iterations; ++i) {
-      const IcpSums sums = reduce(points_[l], view, make_icp_step(T, T_model_cam_from_volume, K_level, view, config), true);
+      const IcpSums sums =
+          reduce(points_[l], view, make_icp_step(T, T_model_cam_from_volume, K_level, view, config), true);
       ++result.iterations;
       if (sums.inliers < 6) {
         result.reason = "too few correspondences";
@@ -292,10 +296,9 @@ TrackResult IcpFast::track(const MapPyramid& frame, const MapPyramid& model, con
   // Judge the final pose by the residual it leaves at the finest level: the converged
   // iteration's (at a pose less than converged_increment from it), or one more pass.
   const IcpModelView view0 = model_view(model.levels[0]);
-  const IcpSums last = converged_at_finest
-                           ? converged_sums
-                           : reduce(points_[0], view0, make_icp_step(T, T_model_cam_from_volume, K, view0, config),
-                                    false);
+  const IcpSums last = converged_at_finest ? converged_sums
+                                           : reduce(points_[0], view0,
+                                                    make_icp_step(T, T_model_cam_from_volume, K, view0, config), false);
   result.T_volume_from_cam = T;
   result.inliers = last.inliers;
   result.valid_pixels = valid_level0;

@@ -148,8 +148,7 @@ SF_AVX2 IcpSums reduce_avx2_impl(const IcpPoints& pts, const IcpModelView& model
     const int bits = _mm256_movemask_ps(mask);
     if (bits == 0) continue;
     inliers += __builtin_popcount(static_cast<unsigned>(bits));
-    const __m256 r =
-        _mm256_and_ps(mask, sum3(_mm256_mul_ps(nmx, dx), _mm256_mul_ps(nmy, dy), _mm256_mul_ps(nmz, dz)));
+    const __m256 r = _mm256_and_ps(mask, sum3(_mm256_mul_ps(nmx, dx), _mm256_mul_ps(nmy, dy), _mm256_mul_ps(nmz, dz)));
     acc.residual_sq = _mm256_fmadd_ps(r, r, acc.residual_sq);
     if constexpr (kNormalEquations) {
       const __m256 w = _mm256_and_ps(mask, _mm256_loadu_ps(pw + i));
@@ -336,7 +335,8 @@ IcpSums reduce_avx2(const IcpPoints& points, const IcpModelView& model, const Ic
 }
 
 IcpSums reduce_sse41(const IcpPoints& points, const IcpModelView& model, const IcpStep& step, bool normal_equations) {
-  return normal_equations ? reduce_sse41_impl<true>(points, model, step) : reduce_sse41_impl<false>(points, model, step);
+  return normal_equations ? reduce_sse41_impl<true>(points, model, step)
+                          : reduce_sse41_impl<false>(points, model, step);
 }
 
 }  // namespace sf::pipe::icp_fast

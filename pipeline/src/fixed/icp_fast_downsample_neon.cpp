@@ -93,8 +93,8 @@ void downsample_neon(const SurfaceMaps& fine, SurfaceMaps& coarse) {
       take(left, b);
       take(right, b);
       const uint32x4_t count = b.count;
-      const float32x4_t n_length = vsqrtq_f32(vaddq_f32(
-          vmulq_f32(b.ns[0], b.ns[0]), vaddq_f32(vmulq_f32(b.ns[1], b.ns[1]), vmulq_f32(b.ns[2], b.ns[2]))));
+      const float32x4_t n_length = vsqrtq_f32(
+          vaddq_f32(vmulq_f32(b.ns[0], b.ns[0]), vaddq_f32(vmulq_f32(b.ns[1], b.ns[1]), vmulq_f32(b.ns[2], b.ns[2]))));
       const uint32x4_t ok = vandq_u32(vcgtq_u32(count, vdupq_n_u32(0)), vcgtq_f32(n_length, vdupq_n_f32(0.0f)));
       const float32x4_t c = vcvtq_f32_u32(count);
       float32x4x3_t vo, no;

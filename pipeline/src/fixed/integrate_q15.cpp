@@ -48,12 +48,12 @@ struct Frustum {
     constexpr float kMargin = 1.0f;
     a.setZero();
     b.setZero();
-    a.row(0) << 0, 0, 1;                                    // z > 0
-    a.row(1) << K.fx, 0, K.cx + 0.5f + kMargin;             // u > -0.5
-    a.row(2) << -K.fx, 0, w - 0.5f + kMargin - K.cx;        // u < w - 0.5
-    a.row(3) << 0, K.fy, K.cy + 0.5f + kMargin;             // v > -0.5
-    a.row(4) << 0, -K.fy, h - 0.5f + kMargin - K.cy;        // v < h - 0.5
-    a.row(5) << 0, 0, -1;                                   // z < z_far
+    a.row(0) << 0, 0, 1;                              // z > 0
+    a.row(1) << K.fx, 0, K.cx + 0.5f + kMargin;       // u > -0.5
+    a.row(2) << -K.fx, 0, w - 0.5f + kMargin - K.cx;  // u < w - 0.5
+    a.row(3) << 0, K.fy, K.cy + 0.5f + kMargin;       // v > -0.5
+    a.row(4) << 0, -K.fy, h - 0.5f + kMargin - K.cy;  // v < h - 0.5
+    a.row(5) << 0, 0, -1;                             // z < z_far
     b(5) = z_far;
   }
 };
@@ -86,7 +86,8 @@ BrickFate brick_fate(const Eigen::Vector3f corners[8], bool saturated_free, cons
   int far_unit = 0, near_unit = 0;
   tiles.range(static_cast<int>(std::floor(u_min)) - 1, static_cast<int>(std::floor(v_min)) - 1,
               static_cast<int>(std::ceil(u_max)) + 1, static_cast<int>(std::ceil(v_max)) + 1, far_unit, near_unit);
-  if (far_unit == 0 || z_min > static_cast<float>(far_unit) * metres_per_unit + truncation_m) return BrickFate::unchanged;
+  if (far_unit == 0 || z_min > static_cast<float>(far_unit) * metres_per_unit + truncation_m)
+    return BrickFate::unchanged;
   if (saturated_free && z_max + truncation_m + voxel_m <= static_cast<float>(near_unit) * metres_per_unit)
     return BrickFate::unchanged;
   return BrickFate::visit;

@@ -39,9 +39,8 @@ __attribute__((target("avx2,fma"))) void load_constants(const IntegrateRowParams
 }
 
 // One row of 8 voxels starting at camera-frame (x0, y0, z0).
-__attribute__((target("avx2,fma"))) inline void integrate_row_avx2(const IntegrateRowParams& p,
-                                                                   const Avx2Constants& k, float x0, float y0,
-                                                                   float z0, std::int16_t* sdf,
+__attribute__((target("avx2,fma"))) inline void integrate_row_avx2(const IntegrateRowParams& p, const Avx2Constants& k,
+                                                                   float x0, float y0, float z0, std::int16_t* sdf,
                                                                    std::uint8_t* weight) {
   // Same operations, in the same order, as integrate_voxel_q15 (no FMA: _mm256_mul_ps then add).
   const __m256 x = _mm256_add_ps(_mm256_set1_ps(x0), k.lane_x);
@@ -63,15 +62,14 @@ __attribute__((target("avx2,fma"))) inline void integrate_row_avx2(const Integra
   const __m256i u = _mm256_cvttps_epi32(_mm256_add_ps(uf, half));
   const __m256i v = _mm256_cvttps_epi32(_mm256_add_ps(vf, half));
   // Lanes outside the image read pixel 0 (no branch per lane); their depth is masked off below.
-  const __m256i pixel = _mm256_and_si256(_mm256_add_epi32(_mm256_mullo_epi32(v, k.stride), u),
-                                         _mm256_castps_si256(ok));
+  const __m256i pixel = _mm256_and_si256(_mm256_add_epi32(_mm256_mullo_epi32(v, k.stride), u), _mm256_castps_si256(ok));
   alignas(32) std::int32_t pixel_of[8];
   alignas(32) std::int32_t depth_of[8];
   _mm256_store_si256(reinterpret_cast<__m256i*>(pixel_of), pixel);
   for (int i = 0; i < 8; ++i) depth_of[i] = p.depth[pixel_of[i]];
   const __m256i d = _mm256_load_si256(reinterpret_cast<const __m256i*>(depth_of));
-  __m256i dok = _mm256_andnot_si256(_mm256_cmpgt_epi32(k.min_unit, d), _mm256_xor_si256(_mm256_cmpgt_epi32(d, k.max_unit),
-                                                                                     _mm256_set1_epi32(-1)));
+  __m256i dok = _mm256_andnot_si256(_mm256_cmpgt_epi32(k.min_unit, d),
+                                    _mm256_xor_si256(_mm256_cmpgt_epi32(d, k.max_unit), _mm256_set1_epi32(-1)));
   ok = _mm256_and_ps(ok, _mm256_castsi256_ps(dok));
   const __m256 xx = _mm256_mul_ps(x, x);
   const __m256 yy = _mm256_mul_ps(y, y);
@@ -88,10 +86,12 @@ __attribute__((target("avx2,fma"))) inline void integrate_row_avx2(const Integra
   // Fusion in 8 int16 lanes.
   const __m128i w8 = _mm_loadl_epi64(reinterpret_cast<const __m128i*>(weight));
   const __m256i w32 = _mm256_cvtepu8_epi32(w8);
-  const __m256 a_f = _mm256_div_ps(_mm256_set1_ps(32768.0f), _mm256_cvtepi32_ps(_mm256_add_epi32(w32, _mm256_set1_epi32(1))));
+  const __m256 a_f =
+      _mm256_div_ps(_mm256_set1_ps(32768.0f), _mm256_cvtepi32_ps(_mm256_add_epi32(w32, _mm256_set1_epi32(1))));
   const __m256i a32 = _mm256_cvtps_epi32(a_f);
-  const __m128i a = _mm_packs_epi32(_mm256_castsi256_si128(a32), _mm256_extracti128_si256(a32, 1));  // 32768 -> 32767, unused
-  const __m128i b = _mm_sub_epi16(_mm_set1_epi16(-32768), a);  // 32768 - a, as int16 for w >= 1
+  const __m128i a =
+      _mm_packs_epi32(_mm256_castsi256_si128(a32), _mm256_extracti128_si256(a32, 1));  // 32768 -> 32767, unused
+  const __m128i b = _mm_sub_epi16(_mm_set1_epi16(-32768), a);                          // 32768 - a, as int16 for w >= 1
   const __m128i fresh = _mm_packs_epi32(_mm256_castsi256_si128(new32), _mm256_extracti128_si256(new32, 1));
   const __m128i old = _mm_loadu_si128(reinterpret_cast<const __m128i*>(sdf));
   __m128i fused = _mm_adds_epi16(_mm_mulhrs_epi16(old, b), _mm_mulhrs_epi16(fresh, a));

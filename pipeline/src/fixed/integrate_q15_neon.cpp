@@ -66,12 +66,13 @@ inline void integrate_row_neon(const IntegrateRowParams& p, float x0, float y0, 
   const int32x4_t a_lo = vcvtnq_s32_f32(vdivq_f32(k32768, vcvtq_f32_u32(w_lo)));
   const int32x4_t a_hi = vcvtnq_s32_f32(vdivq_f32(k32768, vcvtq_f32_u32(w_hi)));
   const int16x8_t a = vcombine_s16(vqmovn_s32(a_lo), vqmovn_s32(a_hi));  // 32768 -> 32767, unused
-  const int16x8_t b = vsubq_s16(vdupq_n_s16(-32768), a);                   // 32768 - a for w >= 1
+  const int16x8_t b = vsubq_s16(vdupq_n_s16(-32768), a);                 // 32768 - a for w >= 1
   const int16x8_t old = vld1q_s16(sdf);
   int16x8_t fused = vqaddq_s16(vqrdmulhq_s16(old, b), vqrdmulhq_s16(fresh, a));
   fused = vmaxq_s16(vminq_s16(fused, vdupq_n_s16(32767)), vdupq_n_s16(-32767));
   fused = vbslq_s16(vceqq_u16(w16, vdupq_n_u16(0)), fresh, fused);
-  const uint16x8_t w_next = vminq_u16(vaddq_u16(w16, vdupq_n_u16(1)), vdupq_n_u16(static_cast<std::uint16_t>(p.max_weight)));
+  const uint16x8_t w_next =
+      vminq_u16(vaddq_u16(w16, vdupq_n_u16(1)), vdupq_n_u16(static_cast<std::uint16_t>(p.max_weight)));
   vst1q_s16(sdf, vbslq_s16(ok, fused, old));
   vst1_u8(weight, vmovn_u16(vbslq_u16(ok, w_next, w16)));
 }

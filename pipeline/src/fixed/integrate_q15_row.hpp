@@ -18,7 +18,7 @@ struct IntegrateRowParams {
   float fx = 0, fy = 0, cx = 0, cy = 0;
   float u_limit = 0, v_limit = 0;  // width - 0.5, height - 0.5
   float truncation_m = 0;
-  float raw_per_m = 0;  // 32767 / truncation
+  float raw_per_m = 0;             // 32767 / truncation
   int min_unit = 1, max_unit = 0;  // the valid depth range, in depth units
   float metres_per_unit = 0.001f;  // of the depth image: 0.001 for millimetres
   int max_weight = 0;

@@ -59,12 +59,11 @@ void compute_vertex_map_u16(ImageView<const std::uint16_t> depth, float metres_p
   detail::vertex_map_u16_scalar(depth, metres_per_unit, lut, out);
 }
 
-void compute_normal_map_fast(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out,
-                             SimdPath path, int spacing) {
+void compute_normal_map_fast(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out, SimdPath path,
+                             int spacing) {
   if (!same_size(vertices, out) || vertices.data == out.data || spacing < 1) return;
   if constexpr (kX86) {
-    if (path == SimdPath::sse41 || path == SimdPath::avx2)
-      return detail::normal_map_fast_sse41(vertices, out, spacing);
+    if (path == SimdPath::sse41 || path == SimdPath::avx2) return detail::normal_map_fast_sse41(vertices, out, spacing);
   }
   if constexpr (kNeon) {
     if (path == SimdPath::neon) return detail::normal_map_fast_neon(vertices, out, spacing);

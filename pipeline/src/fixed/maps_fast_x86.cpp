@@ -79,8 +79,7 @@ SF_SSE41 int normal_row_sse41(ImageView<const Eigen::Vector3f> v, int y, int spa
     __m128 valid = _mm_and_ps(_mm_cmpord_ps(left.x, right.x), _mm_cmpord_ps(up.x, down.x));
     valid = _mm_and_ps(valid, _mm_cmpord_ps(centre_x, centre_x));
     const __m128 ax = _mm_sub_ps(down.x, up.x), ay = _mm_sub_ps(down.y, up.y), az = _mm_sub_ps(down.z, up.z);
-    const __m128 bx = _mm_sub_ps(right.x, left.x), by = _mm_sub_ps(right.y, left.y),
-                 bz = _mm_sub_ps(right.z, left.z);
+    const __m128 bx = _mm_sub_ps(right.x, left.x), by = _mm_sub_ps(right.y, left.y), bz = _mm_sub_ps(right.z, left.z);
     const __m128 nx = _mm_sub_ps(_mm_mul_ps(ay, bz), _mm_mul_ps(az, by));
     const __m128 ny = _mm_sub_ps(_mm_mul_ps(az, bx), _mm_mul_ps(ax, bz));
     const __m128 nz = _mm_sub_ps(_mm_mul_ps(ax, by), _mm_mul_ps(ay, bx));

@@ -98,8 +98,8 @@ bool init_bilateral_u16_tables(int radius, float sigma_space_px, float sigma_dep
   const double inv_two_var = 1.0 / (2.0 * static_cast<double>(sigma_space_px) * sigma_space_px);
   for (int dv = -radius; dv <= radius; ++dv)
     for (int du = -radius; du <= radius; ++du)
-      t.space[static_cast<std::size_t>((dv + radius) * side + du + radius)] = q15_to_q8(
-          fx::Q1_15(std::exp(-static_cast<double>(du * du + dv * dv) * inv_two_var)).raw());
+      t.space[static_cast<std::size_t>((dv + radius) * side + du + radius)] =
+          q15_to_q8(fx::Q1_15(std::exp(-static_cast<double>(du * du + dv * dv) * inv_two_var)).raw());
 
   // Largest |difference| that maps to each range entry, for the accumulator bound.
   const auto max_diff_of = [&](int i) -> std::int64_t {
@@ -111,7 +111,8 @@ bool init_bilateral_u16_tables(int radius, float sigma_space_px, float sigma_dep
       std::int64_t worst = 0;
       for (int i = 0; i < kBilateralRangeLutSize; ++i) {
         const std::int64_t w = (static_cast<std::int64_t>(t.space[static_cast<std::size_t>(tap)]) *
-                                t.range[static_cast<std::size_t>(i)]) >> t.weight_shift;
+                                t.range[static_cast<std::size_t>(i)]) >>
+                               t.weight_shift;
         worst = std::max(worst, w * max_diff_of(i));
       }
       bound += worst;
@@ -165,8 +166,8 @@ bool undistort_depth_u16(DepthView in_mm, ImageView<const SourcePixel> map, Imag
 }
 
 bool reduce_depth_u16(DepthView in_mm, const ReduceU16Params& p, ImageView<std::uint16_t> out_q, SimdPath path) {
-  if (!usable(in_mm) || !usable(out_q) || p.factor_x < 1 || p.factor_y < 1 ||
-      in_mm.width != out_q.width * p.factor_x || in_mm.height != out_q.height * p.factor_y ||
+  if (!usable(in_mm) || !usable(out_q) || p.factor_x < 1 || p.factor_y < 1 || in_mm.width != out_q.width * p.factor_x ||
+      in_mm.height != out_q.height * p.factor_y ||
       static_cast<const void*>(in_mm.data) == static_cast<const void*>(out_q.data))
     return false;
   if (path != SimdPath::scalar && p.factor_x == 1 && p.factor_y == 1) {
@@ -192,8 +193,7 @@ bool reduce_depth_u16(DepthView in_mm, const ReduceU16Params& p, ImageView<std::
 bool PreprocessorU16::init(const PreprocessConfig& config, int input_width, int input_height, int compute_width,
                            int compute_height, std::string* error) {
   ready_ = false;
-  if (!check_preprocess_config(config, input_width, input_height, compute_width, compute_height, error))
-    return false;
+  if (!check_preprocess_config(config, input_width, input_height, compute_width, compute_height, error)) return false;
   if (!reduce_u16_params(config, input_width, input_height, compute_width, compute_height, reduce_, error))
     return false;
   if (!init_bilateral_u16_tables(config.bilateral_radius, config.bilateral_sigma_space_px,

@@ -50,9 +50,8 @@ SF_AVX2 void reduce_row_2x2(const std::uint16_t* row0, const std::uint16_t* row1
     const __m256i m1 = _mm256_max_epi32(lo1, lo2), m2 = _mm256_min_epi32(hi1, hi2);
     const __m256i s1 = _mm256_min_epi32(m1, m2), s2 = _mm256_max_epi32(m1, m2);
     // Lower median of the n valid ones: s1 for n = 4, s3 for n = 1, else s2 (0 when n = 0).
-    const __m256i neg_n = _mm256_add_epi32(
-        _mm256_add_epi32(_mm256_cmpgt_epi32(a, zero), _mm256_cmpgt_epi32(b, zero)),
-        _mm256_add_epi32(_mm256_cmpgt_epi32(c, zero), _mm256_cmpgt_epi32(d, zero)));
+    const __m256i neg_n = _mm256_add_epi32(_mm256_add_epi32(_mm256_cmpgt_epi32(a, zero), _mm256_cmpgt_epi32(b, zero)),
+                                           _mm256_add_epi32(_mm256_cmpgt_epi32(c, zero), _mm256_cmpgt_epi32(d, zero)));
     __m256i median = _mm256_blendv_epi8(s2, s1, _mm256_cmpeq_epi32(neg_n, _mm256_set1_epi32(-4)));
     median = _mm256_blendv_epi8(median, s3, _mm256_cmpeq_epi32(neg_n, _mm256_set1_epi32(-1)));
     __m256i sum = zero, neg_count = zero;
@@ -85,8 +84,10 @@ void reduce_depth_u16_avx2(DepthView in_mm, const ReduceU16Params& p, ImageView<
     std::uint16_t* out = out_q.row(y);
     const bool rows_inside = 2 * y >= p.y_begin && 2 * y + 2 <= p.y_end;
     int x_done = xa;
-    if (rows_inside) reduce_row_2x2(in_mm.row(2 * y), in_mm.row(2 * y + 1), xa, xb, p, out, x_done);
-    else x_done = 0;
+    if (rows_inside)
+      reduce_row_2x2(in_mm.row(2 * y), in_mm.row(2 * y + 1), xa, xb, p, out, x_done);
+    else
+      x_done = 0;
     for (int x = 0; x < (rows_inside ? xa : 0); ++x) out[x] = reduce_u16_at(in_mm, x, y, p);
     for (int x = x_done; x < out_q.width; ++x) out[x] = reduce_u16_at(in_mm, x, y, p);
   }

@@ -66,8 +66,8 @@ int reduce_row_2x2(const std::uint16_t* row0, const std::uint16_t* row1, int x_b
     const int16x8_t oc = kept_offset(c, vc, median, max_diff, neg_count);
     const int16x8_t od = kept_offset(d, vd, median, max_diff, neg_count);
     // Offsets summed in int32: four of up to 2^14 each could pass int16.
-    const int32x4_t sum_lo = vaddq_s32(vaddl_s16(vget_low_s16(oa), vget_low_s16(ob)),
-                                       vaddl_s16(vget_low_s16(oc), vget_low_s16(od)));
+    const int32x4_t sum_lo =
+        vaddq_s32(vaddl_s16(vget_low_s16(oa), vget_low_s16(ob)), vaddl_s16(vget_low_s16(oc), vget_low_s16(od)));
     const int32x4_t sum_hi = vaddq_s32(vaddl_high_s16(oa, ob), vaddl_high_s16(oc, od));
     const int32x4_t count_lo = vnegq_s32(vmovl_s16(vget_low_s16(neg_count)));
     const int32x4_t count_hi = vnegq_s32(vmovl_high_s16(neg_count));

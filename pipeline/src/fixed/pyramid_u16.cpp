@@ -36,8 +36,8 @@ std::size_t DepthPyramidU16::memory_bytes() const {
 std::int32_t pyramid_u16_max_diff(float sigma_depth_m) {
   // The float product the reference compares with, in whole quarter millimetres (1e-3: the
   // float 3 * 0.03f is a hair under 0.09).
-  const double units = static_cast<double>(static_cast<float>(kPyramidSigmas) * sigma_depth_m) * 1000.0 *
-                       kFilteredUnitsPerMm;
+  const double units =
+      static_cast<double>(static_cast<float>(kPyramidSigmas) * sigma_depth_m) * 1000.0 * kFilteredUnitsPerMm;
   return static_cast<std::int32_t>(std::min(65535.0, std::floor(units + 1e-3)));
 }
 

@@ -11,7 +11,7 @@ namespace sf::pipe::detail {
 namespace {
 
 __attribute__((target("avx2"))) inline void keep8(__m256i d, __m256i centre, __m256i max_diff_plus_1, __m256i& sum,
-                                                   __m256i& neg_count) {
+                                                  __m256i& neg_count) {
   const __m256i diff = _mm256_sub_epi32(d, centre);
   const __m256i keep = _mm256_and_si256(_mm256_cmpgt_epi32(d, _mm256_setzero_si256()),
                                         _mm256_cmpgt_epi32(max_diff_plus_1, _mm256_abs_epi32(diff)));
@@ -19,8 +19,8 @@ __attribute__((target("avx2"))) inline void keep8(__m256i d, __m256i centre, __m
   neg_count = _mm256_add_epi32(neg_count, keep);
 }
 
-__attribute__((target("avx2"))) int pyr_down_row_avx2(const std::uint16_t* row0, const std::uint16_t* row1,
-                                                       int width, std::int32_t max_diff, std::uint16_t* out) {
+__attribute__((target("avx2"))) int pyr_down_row_avx2(const std::uint16_t* row0, const std::uint16_t* row1, int width,
+                                                      std::int32_t max_diff, std::uint16_t* out) {
   const __m256i low16 = _mm256_set1_epi32(0xFFFF);
   const __m256i zero = _mm256_setzero_si256();
   const __m256i max_diff_plus_1 = _mm256_set1_epi32(max_diff + 1);

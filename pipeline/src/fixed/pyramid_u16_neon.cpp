@@ -42,8 +42,8 @@ int pyr_down_row_neon(const std::uint16_t* row0, const std::uint16_t* row1, int 
       keep4(vget_low_u16(s), vget_low_u16(centre), limit, sum_lo, neg_lo);
       keep4(vget_high_u16(s), vget_high_u16(centre), limit, sum_hi, neg_hi);
     }
-    vst1q_u16(out + x, vcombine_u16(mean4(vget_low_u16(centre), sum_lo, neg_lo),
-                                    mean4(vget_high_u16(centre), sum_hi, neg_hi)));
+    vst1q_u16(out + x,
+              vcombine_u16(mean4(vget_low_u16(centre), sum_lo, neg_lo), mean4(vget_high_u16(centre), sum_hi, neg_hi)));
   }
   return x;
 }

@@ -66,9 +66,9 @@ RaycastQ15Stats raycast_q15(const TsdfVolume& volume, const BrickGrid& bricks, c
                             SurfaceMaps& out, SimdPath path, const RayDepthHint* hint, bool bound_by_bricks) {
   if constexpr (kNeonLanes) {
     RaycastQ15Stats stats;
-    if (path == SimdPath::neon && raycast_q15_detail::raycast_q15_neon(volume, bricks, K, T_volume_from_cam, near_m,
-                                                                         far_m, config, hint, bound_by_bricks, out,
-                                                                         stats))
+    if (path == SimdPath::neon &&
+        raycast_q15_detail::raycast_q15_neon(volume, bricks, K, T_volume_from_cam, near_m, far_m, config, hint,
+                                             bound_by_bricks, out, stats))
       return stats;
   }
   const MarchParams mp = raycast_q15_detail::march_params(volume, config);

@@ -92,8 +92,8 @@ struct LaneVolume {
   // lambda captures.)
   template <int kLane>
   static inline __attribute__((always_inline)) void load_rows(const char* p, std::ptrdiff_t down, std::ptrdiff_t back,
-                                                               int32x4_t& r0, int32x4_t& r1, int32x4_t& r2,
-                                                               int32x4_t& r3) {
+                                                              int32x4_t& r0, int32x4_t& r1, int32x4_t& r2,
+                                                              int32x4_t& r3) {
     asm("ld1 {%[r0].s}[%c[i]], [%[p]], %[down]\n\t"
         "ld1 {%[r1].s}[%c[i]], [%[p]], %[back]\n\t"
         "ld1 {%[r2].s}[%c[i]], [%[p]], %[down]\n\t"
@@ -104,7 +104,7 @@ struct LaneVolume {
   // The same for one lane's four pairs of weights, into halfwords kFirst .. kFirst + 3 of w.
   template <int kFirst>
   static inline __attribute__((always_inline)) void load_weights(const std::uint8_t* p, std::ptrdiff_t down,
-                                                                  std::ptrdiff_t back, uint16x8_t& w) {
+                                                                 std::ptrdiff_t back, uint16x8_t& w) {
     asm("ld1 {%[w].h}[%c[h0]], [%[p]], %[down]\n\t"
         "ld1 {%[w].h}[%c[h1]], [%[p]], %[back]\n\t"
         "ld1 {%[w].h}[%c[h2]], [%[p]], %[down]\n\t"
@@ -178,8 +178,8 @@ struct LaneConstants {
 };
 
 // block_exit for the lanes, the super-brick's where super is set.
-inline __attribute__((always_inline)) LaneF block_exit_lanes(const Lanes& s, const LaneConstants& k, LaneI cx,
-                                                             LaneI cy, LaneI cz, LaneI super) {
+inline __attribute__((always_inline)) LaneF block_exit_lanes(const Lanes& s, const LaneConstants& k, LaneI cx, LaneI cy,
+                                                             LaneI cz, LaneI super) {
   constexpr int kBrick = BrickGrid::kSize, kSuper = BrickGrid::kSize << BrickGrid::kSuperShift;
   const LaneI size = pick(super, broadcast(kSuper), broadcast(kBrick));
   const LaneI low = ~(size - 1);  // (c >> shift) * size for c >= 0
@@ -197,8 +197,8 @@ inline __attribute__((always_inline)) void step_lanes(const LaneVolume& vol, con
   const LaneI in_range = s.running & (s.t < s.t_max);
   LaneI miss = s.running & ~in_range;
   const LaneF gx = k.g0x + s.t * s.dgx, gy = k.g0y + s.t * s.dgy, gz = k.g0z + s.t * s.dgz;
-  const LaneI inside = in_range & (gx >= 0.0f) & (gy >= 0.0f) & (gz >= 0.0f) & (gx < vol.lim_x) &
-                       (gy < vol.lim_y) & (gz < vol.lim_z);
+  const LaneI inside =
+      in_range & (gx >= 0.0f) & (gy >= 0.0f) & (gz >= 0.0f) & (gx < vol.lim_x) & (gy < vol.lim_y) & (gz < vol.lim_z);
   LaneI far = in_range & ~inside;  // lanes that step far_step with no previous sample
   LaneF t_next = s.t;
   LaneI update = LaneI{};  // lanes that keep their sample as the previous one
@@ -218,8 +218,7 @@ inline __attribute__((always_inline)) void step_lanes(const LaneVolume& vol, con
     if (any(skip)) {
       miss |= skip & after_negative;  // a valid positive sample comes next in raycast()
       const LaneI jump = skip & ~after_negative;
-      const LaneI super_brick =
-          ((cz >> kSuperShift) * vol.sy + (cy >> kSuperShift)) * vol.sx + (cx >> kSuperShift);
+      const LaneI super_brick = ((cz >> kSuperShift) * vol.sy + (cy >> kSuperShift)) * vol.sx + (cx >> kSuperShift);
       const LaneI super = LaneVolume::gather_u8(vol.super_skip, pick(jump, super_brick, LaneI{})) != 0;
       const LaneF exit = block_exit_lanes(s, k, cx, cy, cz, super);
       const LaneF nudged = s.t + k.nudge;

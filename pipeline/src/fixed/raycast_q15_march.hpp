@@ -76,8 +76,8 @@ inline void restart(March& m, float t_min, float t_max) {
 // crossing (a fused surface behind the measured one is found by marching through positive
 // samples, whose steps shrink to half a voxel near it). In front it needs only room for one
 // positive sample before the crossing: a voxel and a quarter of the truncation (with none of the
-// truncation, tracking was measurably worse). The window is [d - (front + noise), d + (back + noise)]: window_front_base and
-// window_back_base hold the parts that do not depend on d.
+// truncation, tracking was measurably worse). The window is [d - (front + noise), d + (back + noise)]:
+// window_front_base and window_back_base hold the parts that do not depend on d.
 inline float window_front_base(float truncation, float voxel) { return 0.25f * truncation + voxel; }
 inline float window_back_base(float voxel) { return 2.0f * voxel; }
 template <class F>  // float, or a vector of floats

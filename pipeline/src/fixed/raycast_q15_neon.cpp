@@ -39,8 +39,8 @@ struct PendingRays {
   float32x4_t tail[4];   // dirx, diry, dirz, pixel index (int32 bits)
   unsigned marched = 0;  // bit j: ray j is to be marched
   void store(const RaySetUp<LaneMath>& r, LaneI pixel, int count) {
-    vst4q_f32(reinterpret_cast<float*>(head), (float32x4x4_t{{(float32x4_t)r.t0, (float32x4_t)r.t1,
-                                                              (float32x4_t)r.dg[0], (float32x4_t)r.dg[1]}}));
+    vst4q_f32(reinterpret_cast<float*>(head),
+              (float32x4x4_t{{(float32x4_t)r.t0, (float32x4_t)r.t1, (float32x4_t)r.dg[0], (float32x4_t)r.dg[1]}}));
     vst4q_f32(reinterpret_cast<float*>(slope), (float32x4x4_t{{(float32x4_t)r.dg[2], (float32x4_t)r.inv_dg[0],
                                                                (float32x4_t)r.inv_dg[1], (float32x4_t)r.inv_dg[2]}}));
     vst4q_f32(reinterpret_cast<float*>(tail), (float32x4x4_t{{(float32x4_t)r.dir[0], (float32x4_t)r.dir[1],

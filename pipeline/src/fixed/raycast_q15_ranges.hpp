@@ -50,7 +50,8 @@ class TileDepthRanges {
       for (int sy = 0; sy < sdims.y(); ++sy)
         for (int sx = 0; sx < sdims.x(); ++sx) {
           if (super_skip[(static_cast<std::size_t>(sz) * static_cast<std::size_t>(sdims.y()) +
-                          static_cast<std::size_t>(sy)) * static_cast<std::size_t>(sdims.x()) +
+                          static_cast<std::size_t>(sy)) *
+                             static_cast<std::size_t>(sdims.x()) +
                          static_cast<std::size_t>(sx)] != 0)
             continue;
           for (int bz = sz * kS; bz < std::min((sz + 1) * kS, dims.z()); ++bz)
@@ -58,11 +59,10 @@ class TileDepthRanges {
               for (int bx = sx * kS; bx < std::min((sx + 1) * kS, dims.x()); ++bx) {
                 if (bricks.skippable(bricks.index(bx, by, bz))) continue;
                 // The box of sample points whose cell is based in this brick, in metres.
-                const Eigen::Vector3f low =
-                    (Eigen::Vector3f(static_cast<float>(bx * kB), static_cast<float>(by * kB),
-                                     static_cast<float>(bz * kB)) +
-                     Eigen::Vector3f::Constant(0.5f))
-                        .cwiseProduct(h);
+                const Eigen::Vector3f low = (Eigen::Vector3f(static_cast<float>(bx * kB), static_cast<float>(by * kB),
+                                                             static_cast<float>(bz * kB)) +
+                                             Eigen::Vector3f::Constant(0.5f))
+                                                .cwiseProduct(h);
                 add_box(Rt * (low - origin), edge, K, near_m, far_m);
               }
         }
@@ -103,8 +103,7 @@ class TileDepthRanges {
     if (!behind) {  // a box reaching behind the camera can be seen anywhere in the image
       // A pixel's ray passes the pixel's centre: one pixel of margin covers rounding.
       const float limit = 1e6f;
-      if (u_max < -1.0f || v_max < -1.0f || u_min > static_cast<float>(K.width) ||
-          v_min > static_cast<float>(K.height))
+      if (u_max < -1.0f || v_max < -1.0f || u_min > static_cast<float>(K.width) || v_min > static_cast<float>(K.height))
         return;
       tu0 = std::max(0, static_cast<int>(std::floor(std::max(u_min, -limit))) - 1) >> shift_;
       tv0 = std::max(0, static_cast<int>(std::floor(std::max(v_min, -limit))) - 1) >> shift_;

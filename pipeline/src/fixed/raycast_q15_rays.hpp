@@ -58,8 +58,8 @@ struct RaySetUp {
   using F = typename Math::F;
   using M = typename Math::M;
   F dir[3], dg[3], inv_dg[3];
-  F t0, t1;        // the interval to march: the hint window where there is a hint
-  M marched;       // inside the box, the depth range and the window, where there is one
+  F t0, t1;   // the interval to march: the hint window where there is a hint
+  M marched;  // inside the box, the depth range and the window, where there is one
   M hinted;
 };
 

@@ -100,28 +100,26 @@ class Volume {
   }
 
   bool skippable(const Cell& c) const {
-    const std::size_t b =
-        (static_cast<std::size_t>(c.z >> BrickGrid::kShift) * static_cast<std::size_t>(bdims_.y()) +
-         static_cast<std::size_t>(c.y >> BrickGrid::kShift)) *
-            static_cast<std::size_t>(bdims_.x()) +
-        static_cast<std::size_t>(c.x >> BrickGrid::kShift);
+    const std::size_t b = (static_cast<std::size_t>(c.z >> BrickGrid::kShift) * static_cast<std::size_t>(bdims_.y()) +
+                           static_cast<std::size_t>(c.y >> BrickGrid::kShift)) *
+                              static_cast<std::size_t>(bdims_.x()) +
+                          static_cast<std::size_t>(c.x >> BrickGrid::kShift);
     return skip_[b] != 0;
   }
   bool super_skippable(const Cell& c) const {
     constexpr int kShift = BrickGrid::kShift + BrickGrid::kSuperShift;
-    const std::size_t s =
-        (static_cast<std::size_t>(c.z >> kShift) * static_cast<std::size_t>(sdims_.y()) +
-         static_cast<std::size_t>(c.y >> kShift)) *
-            static_cast<std::size_t>(sdims_.x()) +
-        static_cast<std::size_t>(c.x >> kShift);
+    const std::size_t s = (static_cast<std::size_t>(c.z >> kShift) * static_cast<std::size_t>(sdims_.y()) +
+                           static_cast<std::size_t>(c.y >> kShift)) *
+                              static_cast<std::size_t>(sdims_.x()) +
+                          static_cast<std::size_t>(c.x >> kShift);
     return super_skip_[s] != 0;
   }
 
   // Trilinear raw SDF inside the cell.
   int sample(const Cell& c) const {
     const std::int16_t* s = sdf_ + c.base;
-    return lerp_yz(c, lerp_q12(s[0], s[1], c.fx), lerp_q12(s[sy_], s[sy_ + 1], c.fx), lerp_q12(s[sz_], s[sz_ + 1], c.fx),
-                   lerp_q12(s[sz_ + sy_], s[sz_ + sy_ + 1], c.fx));
+    return lerp_yz(c, lerp_q12(s[0], s[1], c.fx), lerp_q12(s[sy_], s[sy_ + 1], c.fx),
+                   lerp_q12(s[sz_], s[sz_ + 1], c.fx), lerp_q12(s[sz_ + sy_], s[sz_ + sy_ + 1], c.fx));
   }
   // The y-then-z lerps of a sample from its cell's four x-interpolated rows (y0z0, y1z0, y0z1,
   // y1z1): every sample in this kernel ends with these, in this order.

@@ -160,7 +160,8 @@ int run(const Options& options, std::ostream& out, std::ostream& err) {
   if (!options.make_key.empty()) return make_key(options, console);
   if (!options.send.empty()) return send_one(options, console);
   // As the appliance does with export.dir: the output directories are made when missing.
-  for (const auto& [dir, option] : {std::pair{options.mesh_dir, "--mesh-dir"}, {options.preview_dir, "--save-previews"}}) {
+  for (const auto& [dir, option] :
+       {std::pair{options.mesh_dir, "--mesh-dir"}, {options.preview_dir, "--save-previews"}}) {
     if (dir.empty()) continue;
     if (Status made = create_output_directory(dir, option); !made) {
       console.error("scanmon: " + made.message());

@@ -157,11 +157,11 @@ class Appliance {
   std::int32_t scans_exported_ = 0;
   int exports_pending_ = 0;
   bool held_after_failure_ = false;  // the last write failed and scans wait: status export_pending
-  bool export_in_flight_ = false;  // a finalize or write request not answered yet
+  bool export_in_flight_ = false;    // a finalize or write request not answered yet
   std::array<char, 200> last_error_{};
   std::size_t last_error_size_ = 0;
   bool error_holds_while_scanning_ = false;  // last_error is true only until the scan finishes
-  std::uint64_t frames_seen_ = 0;  // taken from the ring, any state (the stall hook counts these)
+  std::uint64_t frames_seen_ = 0;            // taken from the ring, any state (the stall hook counts these)
   std::uint64_t stall_at_frame_ = 0;
   int stall_ms_ = 0;
   bool trace_ = false;

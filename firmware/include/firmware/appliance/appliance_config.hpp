@@ -15,10 +15,10 @@
 namespace sf::fw::app {
 
 struct SensorSettings {
-  std::string uri;                  // [sensor] uri, as `scan --source` takes it (required)
-  bool has_intrinsics = false;      // [sensor] intrinsics = [fx, fy, cx, cy]
+  std::string uri;              // [sensor] uri, as `scan --source` takes it (required)
+  bool has_intrinsics = false;  // [sensor] intrinsics = [fx, fy, cx, cy]
   std::array<float, 4> intrinsics{};
-  double depth_scale = 0.0;         // raw units per metre for image-file sources; 0: the source's
+  double depth_scale = 0.0;  // raw units per metre for image-file sources; 0: the source's
   // true: a file source is paced at 30 Hz and frames the pipeline cannot take are dropped, as
   // a live sensor's are. false: lossless, and a file source waits while no scan runs.
   bool realtime = true;

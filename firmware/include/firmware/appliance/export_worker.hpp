@@ -61,8 +61,8 @@ class ExportWorker {
   struct Pending {
     std::shared_ptr<const pipe::Mesh> mesh;
     std::time_t finished_at = 0;
-    std::string base;                 // chosen at the first attempt, kept for the retries
-    std::vector<bool> written;        // per format
+    std::string base;           // chosen at the first attempt, kept for the retries
+    std::vector<bool> written;  // per format
   };
   void run();
   void finalize();

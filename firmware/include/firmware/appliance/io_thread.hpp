@@ -17,14 +17,14 @@
 #include <scanforge/preview_t.hpp>
 #include <scanforge/status_t.hpp>
 
+#include "base/status.hpp"
+#include "bus/command_auth.hpp"
+#include "bus/lcm_bus.hpp"
 #include "firmware/appliance/chunk_send_queue.hpp"
 #include "firmware/appliance/export_worker.hpp"
 #include "firmware/appliance/links.hpp"
 #include "firmware/appliance/output_lines.hpp"
 #include "firmware/appliance/spsc_queue.hpp"
-#include "bus/command_auth.hpp"
-#include "bus/lcm_bus.hpp"
-#include "base/status.hpp"
 
 namespace sf::fw::app {
 

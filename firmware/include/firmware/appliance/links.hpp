@@ -38,9 +38,9 @@ enum class ExportRequest : std::uint8_t {
 // Export worker -> pipeline.
 struct ExportResult {
   enum class Kind : std::uint8_t { finalized, finalized_empty, exported, export_failed } kind = Kind::finalized;
-  int pending = 0;        // scans that still wait for export after this
-  int scans_written = 0;  // exported: scans whose every format was written by this request
-  FixedText<200> message; // export_failed: why; finalized: the mesh's size
+  int pending = 0;         // scans that still wait for export after this
+  int scans_written = 0;   // exported: scans whose every format was written by this request
+  FixedText<200> message;  // export_failed: why; finalized: the mesh's size
 };
 
 }  // namespace sf::fw::app

@@ -1,7 +1,7 @@
 #pragma once
 // What moves the appliance between its states (bus/appliance_state.hpp), as one plain table
-// that tests read and docs/appliance.md points at. Actions are named, not run, here: the Appliance (appliance.hpp) performs
-// them. Allocation-free and clock-free.
+// that tests read and docs/appliance.md points at. Actions are named, not run, here: the Appliance (appliance.hpp)
+// performs them. Allocation-free and clock-free.
 #include <cstdint>
 #include <span>
 
@@ -24,25 +24,25 @@ enum class Event : std::int8_t {
   export_pressed,      // EXPORT: retry a pending export, or finish the scan and export it
   tracking_lost,
   tracking_recovered,
-  finalized,           // the mesh is ready
-  finalized_empty,     // marching cubes found no surface: nothing to export
-  exported,            // every configured format written
-  export_failed,       // disk full or read-only: the mesh stays in memory, export_pending
-  sensor_lost,         // the sensor stopped delivering (unplugged): a scan pauses
-  sensor_back,         // it delivers again: the scan resumes, tracking against the kept model
-  terminate,           // SIGTERM / SIGINT
+  finalized,        // the mesh is ready
+  finalized_empty,  // marching cubes found no surface: nothing to export
+  exported,         // every configured format written
+  export_failed,    // disk full or read-only: the mesh stays in memory, export_pending
+  sensor_lost,      // the sensor stopped delivering (unplugged): a scan pauses
+  sensor_back,      // it delivers again: the scan resumes, tracking against the kept model
+  terminate,        // SIGTERM / SIGINT
 };
 inline constexpr int kEventCount = 15;
 const char* to_string(Event event);
 
 enum class Action : std::int8_t {
   none,
-  begin_scan,          // reset the volume and start taking frames
-  reset_volume,        // empty the model, keep scanning
-  discard_scan,        // drop the model, no export
-  finalize_scan,       // extract the mesh
-  write_export,        // write the files (again, for a pending export)
-  hold_export,         // keep the mesh in memory, mark export_pending
+  begin_scan,     // reset the volume and start taking frames
+  reset_volume,   // empty the model, keep scanning
+  discard_scan,   // drop the model, no export
+  finalize_scan,  // extract the mesh
+  write_export,   // write the files (again, for a pending export)
+  hold_export,    // keep the mesh in memory, mark export_pending
   clear_error,
   report_error,
   shut_down,

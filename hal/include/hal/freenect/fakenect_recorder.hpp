@@ -44,7 +44,7 @@ class FakenectRecorder final : public FrameRecorder {
 
  private:
   std::string dir_;
-  int index_fd_ = -1;  // INDEX.txt.partial until close()
+  int index_fd_ = -1;               // INDEX.txt.partial until close()
   std::vector<std::uint8_t> file_;  // one .pgm, header and pixels, sized at open()
   std::uint64_t frames_ = 0;
   double first_time_s_ = 0.0;

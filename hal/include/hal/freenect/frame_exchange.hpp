@@ -57,12 +57,12 @@ class FrameExchange {
  private:
   static constexpr unsigned kFresh = 4;  // in middle_: the middle buffer holds an untaken frame
   RawFrame buffers_[3];
-  unsigned back_ = 0;                   // producer's
-  unsigned front_ = 1;                  // consumer's
-  std::atomic<unsigned> middle_{2};     // index | kFresh
+  unsigned back_ = 0;                // producer's
+  unsigned front_ = 1;               // consumer's
+  std::atomic<unsigned> middle_{2};  // index | kFresh
   std::atomic<bool> finished_{false};
-  Status finish_status_;                // written before finished_ is set
-  std::uint32_t last_ticks_ = 0;        // producer's unwrap state
+  Status finish_status_;          // written before finished_ is set
+  std::uint32_t last_ticks_ = 0;  // producer's unwrap state
   std::uint64_t wraps_ = 0;
   bool have_ticks_ = false;
   std::atomic<std::uint64_t> overwritten_{0};

@@ -15,9 +15,9 @@
 namespace sf::hal::gpiod {
 
 struct LedsConfig {
-  std::string chip = "gpiochip0";  // as ButtonsConfig::chip
+  std::string chip = "gpiochip0";                // as ButtonsConfig::chip
   std::array<int, kLedCount> lines{-1, -1, -1};  // index Led; -1 = not wired
-  bool active_low = false;  // LED from the supply to the pin: lit when the line is driven low
+  bool active_low = false;                       // LED from the supply to the pin: lit when the line is driven low
 };
 
 class GpiodLeds final : public Leds {

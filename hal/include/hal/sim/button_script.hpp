@@ -6,13 +6,13 @@
 #include <string_view>
 #include <vector>
 
-#include "hal/buttons.hpp"
 #include "base/status.hpp"
+#include "hal/buttons.hpp"
 
 namespace sf::hal::sim {
 
 inline constexpr std::int64_t kMaxScriptMs = 1000LL * 60 * 60 * 24 * 365;  // a year
-inline constexpr std::size_t kMaxScriptLine = 256;  // longer lines are refused, not cut
+inline constexpr std::size_t kMaxScriptLine = 256;                         // longer lines are refused, not cut
 
 struct ScriptStep {
   std::int64_t at_ms = 0;

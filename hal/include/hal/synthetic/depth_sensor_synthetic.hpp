@@ -24,10 +24,10 @@ namespace sf::hal::synthetic {
 inline constexpr std::string_view kScheme = "synthetic:";
 
 struct SyntheticOptions {
-  std::string scene;         // e.g. "tabletop"; not checked against the known scenes here
+  std::string scene;  // e.g. "tabletop"; not checked against the known scenes here
   NoiseOptions noise;
   std::uint32_t seed = 1;
-  std::size_t frames = 0;    // 0 = the scene's default length
+  std::size_t frames = 0;  // 0 = the scene's default length
 };
 
 // Splits and validates a synthetic URI. Malformed URIs, unknown keys and bad values give

@@ -102,8 +102,8 @@ class SyntheticScene {
   // and outside the surface it is exact.
   double signed_distance(const Eigen::Vector3d& p_world) const;
   // Nearest hit with t in (0, t_max] along origin + t * direction (direction need not be unit).
-  bool cast_ray(const Eigen::Vector3d& origin_world, const Eigen::Vector3d& direction_world,
-                double t_max, RayHit& hit) const;
+  bool cast_ray(const Eigen::Vector3d& origin_world, const Eigen::Vector3d& direction_world, double t_max,
+                RayHit& hit) const;
   // Tight axis-aligned bounds of all primitives in the world frame.
   Eigen::AlignedBox3d bounds_world() const;
 
@@ -122,9 +122,8 @@ class SyntheticScene {
                       pipe::Image<SurfaceSample>& out) const;
   // What the sensor reports: render_exact() into `scratch`, then the noise model into
   // depth_mm (uint16 millimetres, 0 = missing). Both images must match the intrinsics.
-  Status render(const pipe::Pose& T_world_from_cam, const pipe::Intrinsics& intrinsics,
-                const NoiseOptions& noise, NoiseRng& rng, pipe::Image<SurfaceSample>& scratch,
-                pipe::DepthImage& depth_mm) const;
+  Status render(const pipe::Pose& T_world_from_cam, const pipe::Intrinsics& intrinsics, const NoiseOptions& noise,
+                NoiseRng& rng, pipe::Image<SurfaceSample>& scratch, pipe::DepthImage& depth_mm) const;
 
   enum class Kind : std::uint8_t { box, sphere, cylinder, torus };
   struct Primitive {

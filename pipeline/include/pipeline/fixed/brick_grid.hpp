@@ -33,17 +33,24 @@ class BrickGrid {
  public:
   static constexpr int kShift = 3;
   static constexpr int kSize = 1 << kShift;  // voxels per brick edge
-  static constexpr int kSuperShift = 2;       // bricks per super-brick edge: 1 << kSuperShift
+  static constexpr int kSuperShift = 2;      // bricks per super-brick edge: 1 << kSuperShift
 
   // Bits of negative(): which part of the brick holds an observed voxel with SDF <= 0.
   enum Part : std::uint8_t {
-    kWhole = 1, kFaceX = 2, kFaceY = 4, kFaceZ = 8, kEdgeXY = 16, kEdgeXZ = 32, kEdgeYZ = 64, kCorner = 128
+    kWhole = 1,
+    kFaceX = 2,
+    kFaceY = 4,
+    kFaceZ = 8,
+    kEdgeXY = 16,
+    kEdgeXZ = 32,
+    kEdgeYZ = 64,
+    kCorner = 128
   };
   struct BrickState {
     bool observed = false;
     std::int16_t min_sdf_raw = Voxel::kMaxRaw;  // over observed voxels; kMaxRaw when none
-    std::uint8_t negative = 0;                   // Part bits
-    bool saturated_free = false;                 // all voxels kMaxRaw at max_weight
+    std::uint8_t negative = 0;                  // Part bits
+    bool saturated_free = false;                // all voxels kMaxRaw at max_weight
   };
 
   // Allocates for the volume's resolution (bricks at the far border may be partial).

@@ -47,7 +47,7 @@ struct IcpModelView {
 
 // Everything one pass needs, in float, as the reference casts it.
 struct IcpStep {
-  float R[9] = {};   // volume_from_cam rotation, row-major
+  float R[9] = {};  // volume_from_cam rotation, row-major
   float t[3] = {};
   float Rm[9] = {};  // model_cam_from_volume rotation, row-major
   float tm[3] = {};

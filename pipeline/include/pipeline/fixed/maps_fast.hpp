@@ -51,8 +51,8 @@ void compute_vertex_map_u16(ImageView<const std::uint16_t> depth, float metres_p
 // Scaling and overflow: float; the squared length of a cross product of differences of points
 // within the depth range cannot overflow. Every path gives the scalar path's bits. Never
 // allocates.
-void compute_normal_map_fast(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out,
-                             SimdPath path, int spacing = 1);
+void compute_normal_map_fast(ImageView<const Eigen::Vector3f> vertices, ImageView<Eigen::Vector3f> out, SimdPath path,
+                             int spacing = 1);
 
 namespace detail {
 void vertex_map_u16_scalar(ImageView<const std::uint16_t> depth, float metres_per_unit, const VertexLut& lut,

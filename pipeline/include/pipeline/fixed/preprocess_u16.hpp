@@ -57,8 +57,8 @@ bool reduce_depth_u16(DepthView in_mm, const ReduceU16Params& p, ImageView<std::
 // stays below 2^31 in the int32 accumulators; the quotient is taken in float (rounded once for
 // each conversion and the division, the same on every path). The output clamps to [0, 65535],
 // which a weighted mean of uint16 samples cannot leave. Never allocates.
-bool bilateral_u16(ImageView<const std::uint16_t> in, const BilateralU16Tables& tables,
-                   ImageView<std::uint16_t> out, SimdPath path);
+bool bilateral_u16(ImageView<const std::uint16_t> in, const BilateralU16Tables& tables, ImageView<std::uint16_t> out,
+                   SimdPath path);
 
 class PreprocessorU16 {
  public:
@@ -81,7 +81,7 @@ class PreprocessorU16 {
   // The same unfiltered depth before that rounding, in quarter millimetres
   // (kFilteredMetresPerUnit): what the pipeline integrates, and its raycast's depth hint.
   ImageView<const std::uint16_t> depth_quarter_mm() const {
-    const Image<std::uint16_t>& last = config_.erode_radius > 0 ? eroded_q_
+    const Image<std::uint16_t>& last = config_.erode_radius > 0         ? eroded_q_
                                        : config_.morph_close_radius > 0 ? closed_q_
                                                                         : reduced_q_;
     return last.view();
@@ -104,10 +104,10 @@ class PreprocessorU16 {
   int input_height_ = 0;
   bool ready_ = false;
   LensUndistortion lens_;
-  Image<std::uint16_t> reduced_q_;    // compute size from here on; quarter millimetres
-  Image<std::uint16_t> closed_q_;     // empty without close
-  Image<std::uint8_t> dilated_;       // close scratch, or empty
-  Image<std::uint16_t> eroded_q_;     // empty without erosion
+  Image<std::uint16_t> reduced_q_;  // compute size from here on; quarter millimetres
+  Image<std::uint16_t> closed_q_;   // empty without close
+  Image<std::uint8_t> dilated_;     // close scratch, or empty
+  Image<std::uint16_t> eroded_q_;   // empty without erosion
   Image<std::uint16_t> depth_mm_;
   Image<std::uint16_t> filtered_;
 };
@@ -132,12 +132,9 @@ void undistort_depth_neon(DepthView in_mm, ImageView<const SourcePixel> map, Ima
 void reduce_depth_u16_scalar(DepthView in_mm, const ReduceU16Params& p, ImageView<std::uint16_t> out_q);
 void reduce_depth_u16_avx2(DepthView in_mm, const ReduceU16Params& p, ImageView<std::uint16_t> out_q);
 void reduce_depth_u16_neon(DepthView in_mm, const ReduceU16Params& p, ImageView<std::uint16_t> out_q);
-void bilateral_u16_scalar(ImageView<const std::uint16_t> in, const BilateralU16Tables& t,
-                          ImageView<std::uint16_t> out);
-void bilateral_u16_avx2(ImageView<const std::uint16_t> in, const BilateralU16Tables& t,
-                        ImageView<std::uint16_t> out);
-void bilateral_u16_neon(ImageView<const std::uint16_t> in, const BilateralU16Tables& t,
-                        ImageView<std::uint16_t> out);
+void bilateral_u16_scalar(ImageView<const std::uint16_t> in, const BilateralU16Tables& t, ImageView<std::uint16_t> out);
+void bilateral_u16_avx2(ImageView<const std::uint16_t> in, const BilateralU16Tables& t, ImageView<std::uint16_t> out);
+void bilateral_u16_neon(ImageView<const std::uint16_t> in, const BilateralU16Tables& t, ImageView<std::uint16_t> out);
 
 #if defined(__x86_64__) || defined(__i386__)
 inline constexpr bool kBuildHasX86Paths = true;

@@ -95,8 +95,7 @@ inline std::uint16_t reduce_u16_at(DepthView in_mm, int x, int y, const ReduceU1
         ++count;
       }
     }
-  return static_cast<std::uint16_t>(kFilteredUnitsPerMm * median +
-                                    div_round(kFilteredUnitsPerMm * offset_sum, count));
+  return static_cast<std::uint16_t>(kFilteredUnitsPerMm * median + div_round(kFilteredUnitsPerMm * offset_sum, count));
 }
 
 // ---- close and erode, quarter millimetres --------------------------------------------------
@@ -194,7 +193,8 @@ inline std::uint16_t bilateral_u16_at(ImageView<const std::uint16_t> in, int x, 
       const std::int32_t d = row[u];
       if (d == 0) continue;
       const std::int32_t diff = d - centre;
-      const std::int32_t w = (t.space[static_cast<std::size_t>(tap_row + u)] * t.range[static_cast<std::size_t>(bilateral_range_index(diff, t))]) >>
+      const std::int32_t w = (t.space[static_cast<std::size_t>(tap_row + u)] *
+                              t.range[static_cast<std::size_t>(bilateral_range_index(diff, t))]) >>
                              t.weight_shift;
       weight_sum += w;
       weighted_offset_sum += w * diff;

@@ -33,8 +33,7 @@ struct DepthPyramidU16 {
 // Scaling and overflow: four offsets of at most 65535 summed in int32; the rounded mean lies
 // between the kept samples, so it fits uint16 and nothing saturates. Every path gives the same
 // integers. Never allocates.
-bool build_pyramid_u16(ImageView<const std::uint16_t> level0, float sigma_depth_m, DepthPyramidU16& out,
-                       SimdPath path);
+bool build_pyramid_u16(ImageView<const std::uint16_t> level0, float sigma_depth_m, DepthPyramidU16& out, SimdPath path);
 
 // The max_diff build_pyramid_u16 uses for sigma_depth_m, in quarter millimetres.
 std::int32_t pyramid_u16_max_diff(float sigma_depth_m);

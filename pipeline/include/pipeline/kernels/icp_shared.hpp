@@ -39,9 +39,9 @@ inline float depth_noise_weight(float z_m) {
 }
 
 // R, t: current estimate volume_from_cam. R_model_inv, t_model_inv: model_cam_from_volume.
-inline bool icp_row_at(const SurfaceMaps& live, const SurfaceMaps& model, const Intrinsics& K,
-                       const Eigen::Matrix3f& R, const Eigen::Vector3f& t, const Eigen::Matrix3f& R_model_inv,
-                       const Eigen::Vector3f& t_model_inv, const IcpThresholds& th, int x, int y, IcpRow& row) {
+inline bool icp_row_at(const SurfaceMaps& live, const SurfaceMaps& model, const Intrinsics& K, const Eigen::Matrix3f& R,
+                       const Eigen::Vector3f& t, const Eigen::Matrix3f& R_model_inv, const Eigen::Vector3f& t_model_inv,
+                       const IcpThresholds& th, int x, int y, IcpRow& row) {
   const Eigen::Vector3f& v_cam = live.vertices.at(x, y);
   const Eigen::Vector3f& n_cam = live.normals.at(x, y);
   if (!is_valid(v_cam) || !is_valid(n_cam)) return false;

@@ -14,9 +14,7 @@
 namespace sf::pipe {
 
 // An invalid map entry has NaN in x.
-inline Eigen::Vector3f invalid_point() {
-  return Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN());
-}
+inline Eigen::Vector3f invalid_point() { return Eigen::Vector3f::Constant(std::numeric_limits<float>::quiet_NaN()); }
 inline bool is_valid(const Eigen::Vector3f& p) { return !std::isnan(p.x()); }
 
 inline Eigen::Vector3f vertex_at(ImageView<const float> depth_m, const Intrinsics& K, int x, int y) {

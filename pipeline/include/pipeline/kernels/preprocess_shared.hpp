@@ -20,8 +20,8 @@ inline bool is_valid_depth_m(float depth_m) { return depth_m > 0.0f; }
 // ---- a. range / ROI crop ------------------------------------------------------------------
 
 struct CropParams {
-  float min_depth_m = 0.0f;  // inclusive
-  float max_depth_m = 0.0f;  // inclusive
+  float min_depth_m = 0.0f;                                      // inclusive
+  float max_depth_m = 0.0f;                                      // inclusive
   int roi_left = 0, roi_top = 0, roi_right = 0, roi_bottom = 0;  // input pixels cut per border
 };
 

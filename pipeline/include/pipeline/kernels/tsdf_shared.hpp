@@ -18,8 +18,7 @@ namespace sf::pipe {
 // The signed distance is measured along the viewing ray, so it does not depend on where the
 // surface lies in the image.
 inline void tsdf_update_at(ImageView<const float> depth_m, const Intrinsics& K, const Eigen::Vector3f& p_cam,
-                           float truncation_m, std::uint8_t max_weight, std::int16_t& sdf_raw,
-                           std::uint8_t& weight) {
+                           float truncation_m, std::uint8_t max_weight, std::int16_t& sdf_raw, std::uint8_t& weight) {
   if (!(p_cam.z() > 0.0f)) return;
   const float inv_z = 1.0f / p_cam.z();
   const float uf = p_cam.x() * K.fx * inv_z + K.cx;
@@ -66,11 +65,14 @@ inline bool tsdf_cell_gradient(const TsdfVolume& volume, const Eigen::Vector3f& 
     return lerp(lerp(a, b, s), lerp(c2, d, s), t);
   };
   gradient.x() = bilerp(c[0][0][1] - c[0][0][0], c[0][1][1] - c[0][1][0], c[1][0][1] - c[1][0][0],
-                        c[1][1][1] - c[1][1][0], fy, fz) / h.x();
+                        c[1][1][1] - c[1][1][0], fy, fz) /
+                 h.x();
   gradient.y() = bilerp(c[0][1][0] - c[0][0][0], c[0][1][1] - c[0][0][1], c[1][1][0] - c[1][0][0],
-                        c[1][1][1] - c[1][0][1], fx, fz) / h.y();
+                        c[1][1][1] - c[1][0][1], fx, fz) /
+                 h.y();
   gradient.z() = bilerp(c[1][0][0] - c[0][0][0], c[1][0][1] - c[0][0][1], c[1][1][0] - c[0][1][0],
-                        c[1][1][1] - c[0][1][1], fx, fy) / h.z();
+                        c[1][1][1] - c[0][1][1], fx, fy) /
+                 h.z();
   return true;
 }
 

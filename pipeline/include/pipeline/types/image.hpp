@@ -24,11 +24,7 @@ struct ImageView {
   T* row(int y) const { return data + static_cast<std::ptrdiff_t>(y) * stride; }
   bool empty() const { return data == nullptr || width == 0 || height == 0; }
   // A writable view is also a read-only one.
-  operator ImageView<const T>() const
-    requires(!std::is_const_v<T>)
-  {
-    return {data, width, height, stride};
-  }
+  operator ImageView<const T>() const requires(!std::is_const_v<T>) { return {data, width, height, stride}; }
 };
 
 // The default pixel: T{}, or T::Zero() for Eigen vectors, whose T{} leaves them uninitialised.

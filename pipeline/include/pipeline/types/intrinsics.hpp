@@ -26,17 +26,19 @@ struct Intrinsics {
   // kept aligned (a pixel covers [x, x+1), so the centre shift is (factor - 1) / 2).
   Intrinsics scaled(float factor) const {
     const float shift = 0.5f * (factor - 1.0f);
-    return {fx * factor, fy * factor, cx * factor + shift, cy * factor + shift,
+    return {fx * factor,
+            fy * factor,
+            cx * factor + shift,
+            cy * factor + shift,
             static_cast<int>(static_cast<float>(width) * factor + 0.5f),
-            static_cast<int>(static_cast<float>(height) * factor + 0.5f), distortion};
+            static_cast<int>(static_cast<float>(height) * factor + 0.5f),
+            distortion};
   }
 
   Eigen::Vector3f back_project(float u, float v, float depth) const {
     return {(u - cx) * depth / fx, (v - cy) * depth / fy, depth};
   }
-  Eigen::Vector2f project(const Eigen::Vector3f& p) const {
-    return {p.x() * fx / p.z() + cx, p.y() * fy / p.z() + cy};
-  }
+  Eigen::Vector2f project(const Eigen::Vector3f& p) const { return {p.x() * fx / p.z() + cx, p.y() * fy / p.z() + cy}; }
 };
 
 }  // namespace sf::pipe

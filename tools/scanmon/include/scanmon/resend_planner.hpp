@@ -33,7 +33,7 @@ class ResendPlanner {
   // missing: MeshReassembler::missing(). Returns the runs to ask for now, and starts their
   // back-off.
   std::vector<bus::MeshReassembler::Missing> due(const std::vector<bus::MeshReassembler::Missing>& missing,
-                                                     std::int64_t now_us);
+                                                 std::int64_t now_us);
 
  private:
   struct Progress {
