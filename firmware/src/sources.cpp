@@ -19,19 +19,24 @@ using MakeSensor = Status (*)(std::unique_ptr<hal::DepthSensor>& out);
 std::string_view scheme_of(std::string_view uri) { return uri.substr(0, uri.find(':')); }
 bool has_argument(std::string_view uri) { return uri.find(':') != std::string_view::npos; }
 
-Status open_made(Status made, const std::string& uri, std::unique_ptr<hal::DepthSensor> sensor,
+// Opens sensor on uri; out takes it only once it is open.
+Status open_into(std::unique_ptr<hal::DepthSensor> sensor, const std::string& uri,
                  std::unique_ptr<hal::DepthSensor>& out) {
-  if (!made) return {made.code(), "source " + quote_text(uri) + ": " + made.message()};
   if (Status s = sensor->open(uri); !s) return s;
   out = std::move(sensor);
   return Status::ok();
 }
 
+// A backend that could not be made (this build left it out), named with the source.
+Status not_made(const std::string& uri, const Status& made) {
+  return {made.code(), "source " + quote_text(uri) + ": " + made.message()};
+}
+
 template <MakeSensor make>
 Status open_backend(const std::string& uri, const SourceOptions&, std::unique_ptr<hal::DepthSensor>& out) {
   std::unique_ptr<hal::DepthSensor> sensor;
-  const Status made = make(sensor);
-  return open_made(made, uri, std::move(sensor), out);
+  if (Status made = make(sensor); !made) return not_made(uri, made);
+  return open_into(std::move(sensor), uri, out);
 }
 
 template <MakeSensor make>
@@ -48,14 +53,14 @@ Status open_v4l2(const std::string& uri, const SourceOptions& options, std::uniq
   // depth_unit_mm in the URI wins over it.
   const double unit_mm = options.raw_per_metre > 0 ? 1000.0 / options.raw_per_metre : 0.0;
   std::unique_ptr<hal::DepthSensor> sensor;
-  const Status made = backends::make_v4l2_sensor(unit_mm, sensor);
-  return open_made(made, uri, std::move(sensor), out);
+  if (Status made = backends::make_v4l2_sensor(unit_mm, sensor); !made) return not_made(uri, made);
+  return open_into(std::move(sensor), uri, out);
 }
 
 Status open_synthetic(const std::string& uri, const SourceOptions&, std::unique_ptr<hal::DepthSensor>& out) {
   // A bare "synthetic" means the default scene.
-  return open_made(Status::ok(), has_argument(uri) ? uri : kDefaultSource,
-                   std::make_unique<hal::synthetic::SyntheticDepthSensor>(), out);
+  return open_into(std::make_unique<hal::synthetic::SyntheticDepthSensor>(), has_argument(uri) ? uri : kDefaultSource,
+                   out);
 }
 
 Status enumerate_synthetic(std::vector<hal::SensorInfo>& out) {
@@ -66,14 +71,14 @@ Status enumerate_synthetic(std::vector<hal::SensorInfo>& out) {
 template <class Replay>
 Status open_replay(const std::string& uri, const SourceOptions& options, std::unique_ptr<hal::DepthSensor>& out) {
   const double raw_per_metre = options.raw_per_metre > 0 ? options.raw_per_metre : Replay::kDefaultRawPerMetre;
-  return open_made(Status::ok(), uri, std::make_unique<Replay>(raw_per_metre), out);
+  return open_into(std::make_unique<Replay>(raw_per_metre), uri, out);
 }
 
 Status open_first_device(const std::string& uri, const SourceOptions& options, std::unique_ptr<hal::DepthSensor>& out);
 Status open_flaky(const std::string& uri, const SourceOptions& options, std::unique_ptr<hal::DepthSensor>& out);
 
-// Under fakenect (`fakenect DUMP scanforge ...`) a Kinect is a file replay: lossless.
 bool always() { return true; }
+// Under fakenect (`fakenect DUMP scanforge ...`) a Kinect is a file replay: lossless.
 bool freenect_is_live() { return !backends::fakenect_loaded(); }
 
 // v4l2:/dev/videoN through sysfs, so that a wedged UVC camera can be reset too.
