@@ -6,16 +6,14 @@ scanforge_library(NAME sf_firmware DIR ${CMAKE_CURRENT_SOURCE_DIR} EXCLUDE "/mai
 
 # Each optional backend: its wiring (src/backends/NAME.cpp) and library when on, or the stubs
 # that say which option to turn on (src/backends/NAME_off.cpp).
-target_sources(sf_firmware PRIVATE src/backends/optional_backends.cpp)
+target_sources(sf_firmware PRIVATE src/backends/not_built.cpp)
 foreach(backend openni2 freenect v4l2 usb gpiod)
   string(TOUPPER ${backend} upper)
   if(SCANFORGE_WITH_${upper})
     target_sources(sf_firmware PRIVATE src/backends/${backend}.cpp)
     target_link_libraries(sf_firmware PRIVATE sf_hal_${backend})
-    target_compile_definitions(sf_firmware PRIVATE SCANFORGE_HAVE_${upper}=1)
   else()
     target_sources(sf_firmware PRIVATE src/backends/${backend}_off.cpp)
-    target_compile_definitions(sf_firmware PRIVATE SCANFORGE_HAVE_${upper}=0)
   endif()
 endforeach()
 

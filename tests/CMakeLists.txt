@@ -57,6 +57,13 @@ if(NOT SCANFORGE_WITH_OPENNI2)
   list(APPEND e2e_left_out "/test_openni2_sim\\.cpp$")
 endif()
 scanforge_tests(e2e sf_firmware slow EXCLUDE ${e2e_left_out})
+# test_fakenect.cpp and test_openni2_sim.cpp use their backend's classes directly.
+foreach(backend freenect openni2)
+  string(TOUPPER ${backend} upper)
+  if(TARGET sf_e2e_tests AND SCANFORGE_WITH_${upper})
+    target_link_libraries(sf_e2e_tests PRIVATE sf_hal_${backend})
+  endif()
+endforeach()
 if(TARGET sf_e2e_tests)
   add_dependencies(sf_e2e_tests scanforge)
 endif()
@@ -94,7 +101,7 @@ add_test(NAME Layers.IncludeRulesHold COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR
 set_tests_properties(Layers.IncludeRulesHold PROPERTIES LABELS unit)
 # .clang-format, checked on every source of ours.
 add_test(NAME Style.SourcesAreClangFormatted COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_format.py)
-set_tests_properties(Style.SourcesAreClangFormatted PROPERTIES LABELS unit)
+set_tests_properties(Style.SourcesAreClangFormatted PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
 
 # The docs against the tree: links, and the key and state tables against the TOML files and code.
 add_test(NAME Docs.LinksAndTablesHold COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_docs.py)

@@ -7,14 +7,19 @@ import subprocess
 import sys
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+SKIPPED = 77  # CTest's SKIP_RETURN_CODE for this test
 FOLDERS = ("base", "bus", "fixedpoint", "pipeline", "hal", "firmware", "tools", "tests")
 
 
 def main():
     clang_format = shutil.which("clang-format")
     if not clang_format:
-        print("clang-format is missing: run toolchain/install-deps.sh")
-        return 1
+        print("skipped: clang-format is missing (toolchain/install-deps.sh installs it)")
+        return SKIPPED
+    version = subprocess.run([clang_format, "--version"], capture_output=True, text=True).stdout
+    if "version 14." not in version:
+        print(f"skipped: .clang-format is kept with clang-format 14 (Debian 12's), this is {version.strip()}")
+        return SKIPPED
     sources = sorted(p for folder in FOLDERS for p in (ROOT / folder).rglob("*")
                      if p.suffix in (".cpp", ".hpp", ".h") and "corpus" not in p.parts)
     unformatted = []

@@ -41,6 +41,14 @@ def allowed_in_types(target):
     return standard or target.startswith(("Eigen/", "fixedpoint/", "pipeline/types/"))
 
 
+POSIX = {"unistd.h", "fcntl.h", "errno.h", "signal.h", "pthread.h", "dirent.h", "poll.h", "time.h"}
+
+
+def is_standard_or_posix(target):
+    """<vector>, <cstdio>: the C++ library; <unistd.h>, <sys/stat.h>: POSIX. Anything else is not."""
+    return ("/" not in target and "." not in target) or target in POSIX or target.startswith("sys/")
+
+
 def backend_of(path):
     """The backend a hal/ file belongs to, or None."""
     rel = path.relative_to(ROOT).parts
@@ -56,7 +64,7 @@ def check(path, layer, target, bracket):
     rel = path.relative_to(ROOT)
     if path.is_relative_to(TYPES_DIR) and not allowed_in_types(target):
         return f"pipeline/types/ may not include {target}"
-    if layer == "base" and bracket == "<" and "/" in target and not target.startswith("sys/"):
+    if layer == "base" and bracket == "<" and not is_standard_or_posix(target):
         return f"base/ includes no third-party library: {target}"
     if target.startswith("hal/") and target.split("/")[1] in BACKENDS:
         backend = target.split("/")[1]
@@ -68,13 +76,12 @@ def check(path, layer, target, bracket):
             return f"only firmware/src/backends/{backend}.cpp may include {target}"
     if not target.startswith(OURS) or target.startswith(layer + "/"):
         return None  # a local, private, own-layer or third-party header
-    allowed = ALLOWED[layer]
+    scope, allowed = layer, ALLOWED[layer]
     for prefix, narrower in NARROWER.items():
         if rel.as_posix().startswith(prefix + "/"):
-            allowed = narrower
-    if not any(target.startswith(prefix) for prefix in allowed):
-        return f"{rel.parts[0]}/ may not include {target}" if allowed is ALLOWED[layer] else \
-            f"{prefix}/ may not include {target}"
+            scope, allowed = prefix, narrower
+    if not any(target.startswith(p) for p in allowed):
+        return f"{scope}/ may not include {target}"
     return None
 
 

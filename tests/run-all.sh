@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what is missing, then builds and runs every test: host Release (all tests, the
-# end-to-end runs on real data included), host ASan+UBSan (unit tests) and aarch64 under
-# qemu-aarch64 (unit tests), then the libFuzzer targets over their seed corpora. Exits non-zero on the first failure.
+# end-to-end runs on real data included), host ASan+UBSan (unit tests), host Release with every
+# device backend left out (unit tests), and aarch64 under qemu-aarch64 (unit tests), then the
+# libFuzzer targets over their seed corpora. Exits non-zero on the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -21,6 +22,11 @@ cmake --preset host-asan >/dev/null
 cmake --build --preset host-asan -j "$jobs"
 ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS="suppressions=$PWD/tests/lsan-suppressions.txt" UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --preset host-asan -j "$jobs"
+
+step "host-no-backends (Release, SCANFORGE_WITH_*=OFF, unit tests)"
+cmake --preset host-no-backends >/dev/null
+cmake --build --preset host-no-backends -j "$jobs"
+ctest --preset host-no-backends -j "$jobs"
 
 step "aarch64 (cross build, unit tests under qemu-aarch64)"
 sysroot=$(bash toolchain/make-sysroot.sh)

@@ -105,6 +105,13 @@ bool write_file_atomic(const std::string& path, const char* what, const std::fun
   return true;
 }
 
+std::string partial_path(const std::string& path) {
+  const std::filesystem::path p(path);
+  std::filesystem::path out = p;
+  out.replace_filename(p.stem().string() + ".partial" + p.extension().string());
+  return out.string();
+}
+
 Status create_output_directory(const std::string& dir, const char* what) {
   std::error_code ec;
   if (std::filesystem::is_directory(dir, ec)) return Status::ok();

@@ -9,7 +9,7 @@
 #include "firmware/backends.hpp"
 #include "hal/gpio_chip.hpp"
 #include "hal/sensor_errors.hpp"
-#include "hal/usb_device.hpp"
+#include "hal/usb_cameras.hpp"
 
 namespace sf::fw {
 namespace {

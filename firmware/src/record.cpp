@@ -10,6 +10,7 @@
 #include <string_view>
 #include <system_error>
 
+#include "base/atomic_file.hpp"
 #include "base/quote.hpp"
 #include "firmware/backends.hpp"
 #include "firmware/fail.hpp"
@@ -20,23 +21,14 @@ namespace sf::fw {
 namespace {
 namespace fs = std::filesystem;
 
-std::string_view scheme_of(const std::string& uri) { return std::string_view(uri).substr(0, uri.find(':')); }
-
+// Sources that OpenNI2 itself streams (openni2:, oni:): only they can be recorded as .oni.
 bool is_openni2_uri(const std::string& uri) {
-  const std::string_view scheme = scheme_of(uri);
-  return scheme == "openni2" || scheme == "oni";
+  const SourceScheme* scheme = find_scheme(uri);
+  return scheme && scheme->backend && std::string_view(scheme->backend) == "openni2";
 }
 
 // Formats whose recording is one file; the others are directories.
 bool is_file_format(const std::string& format) { return format == "oni"; }
-
-// "take.oni" -> "take.partial.oni", "dump" -> "dump.partial", as scan's partial outputs.
-std::string partial_path(const std::string& path) {
-  const fs::path p(path);
-  fs::path out = p;
-  out.replace_filename(p.stem().string() + ".partial" + p.extension().string());
-  return out.string();
-}
 
 // Beside the target, hidden, with the target's extension (OpenNI2 plays only *.oni files).
 std::string temporary_path(const std::string& path) {

@@ -81,28 +81,22 @@ Status check_output_path(const std::string& path, const char* what) {
   return Status::ok();
 }
 
-// Where the outputs of a run that failed go: "scan.ply" becomes "scan.partial.ply", so that
-// what was reconstructed is kept but never taken for, or written over, a complete scan.
-std::string partial_path(const std::string& path) {
-  const std::filesystem::path p(path);
-  std::filesystem::path out = p;
-  out.replace_filename(p.stem().string() + ".partial" + p.extension().string());
-  return out.string();
-}
-
 std::string absolute(const std::string& path) {
   std::error_code ec;
   const auto p = std::filesystem::absolute(path, ec);
   return ec ? path : p.string();
 }
 
-// The run's inputs and outputs are usable: config, mesh format and every output path, checked
-// before any frame is scanned.
-Status check_outputs(const ScanOptions& options, pipe::PipelineConfig& config) {
-  if (!options.config_path.empty()) {
-    std::string error;
-    if (!load_config(options.config_path, config, error)) return {StatusCode::invalid_argument, error};
-  }
+Status load_scan_config(const ScanOptions& options, pipe::PipelineConfig& config) {
+  std::string error;
+  if (!options.config_path.empty() && !load_config(options.config_path, config, error))
+    return {StatusCode::invalid_argument, error};
+  return Status::ok();
+}
+
+// The outputs can be written: the mesh format and every output path, checked before any frame
+// is scanned.
+Status check_outputs(const ScanOptions& options) {
   if (!options.mesh_path.empty()) {
     MeshFormat mesh_format{};
     if (Status s = mesh_format_for_path(options.mesh_path, mesh_format); !s) return s;
@@ -121,7 +115,10 @@ Status open_scan_source(const ScanOptions& options, const std::string& uri, std:
   // A live camera that is unplugged mid-scan is reopened when it comes back, and the scan
   // carries on from where it was (kScanReconnectPolicy: gives up after 30 s). The same wrapper
   // drops and counts corrupt frames, which --skip-bad-frames asks for a replay too.
-  if (is_live_source(uri) || options.skip_bad_frames) sensor = make_reconnecting(std::move(sensor), uri);
+  if (is_live_source(uri))
+    sensor = make_reconnecting(std::move(sensor), uri);
+  else if (options.skip_bad_frames)
+    sensor = make_reconnecting(std::move(sensor), uri, kSkipBadFramesPolicy);
   if (Status s = sensor->intrinsics(K); !s) return s;
   if (!options.intrinsics.empty()) {
     IntrinsicsArg given;
@@ -284,9 +281,12 @@ int write_outputs(const ScanOptions& options, const std::string& uri, const pipe
 
 int run_scan(const ScanOptions& options) {
   pipe::PipelineConfig config;
-  if (Status s = check_outputs(options, config); !s) return fail(s.message());
+  if (Status s = load_scan_config(options, config); !s) return fail(s.message());
+  if (Status s = check_outputs(options); !s) return fail(s.message());
 
-  const std::string uri = options.source.empty() ? kDefaultSource : options.source;
+  std::string uri;  // the device itself for "auto": liveness and reconnection follow it
+  if (Status s = resolve_source(options.source.empty() ? kDefaultSource : options.source, uri); !s)
+    return fail(s.message());
   std::unique_ptr<hal::DepthSensor> sensor;
   pipe::Intrinsics K;
   if (Status s = open_scan_source(options, uri, sensor, K); !s) return fail(s.message());

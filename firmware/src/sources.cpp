@@ -75,6 +75,8 @@ Status open_replay(const std::string& uri, const SourceOptions& options, std::un
 }
 
 Status open_first_device(const std::string& uri, const SourceOptions& options, std::unique_ptr<hal::DepthSensor>& out);
+bool auto_is_live();
+Status usb_of_first_device(const std::string& uri, hal::usb::UsbDeviceInfo& out);
 Status open_flaky(const std::string& uri, const SourceOptions& options, std::unique_ptr<hal::DepthSensor>& out);
 
 bool always() { return true; }
@@ -102,26 +104,61 @@ Status usb_of_known_camera(const std::string& uri, hal::usb::UsbDeviceInfo& out)
 }
 
 constexpr SourceScheme kSchemes[] = {
-    {"synthetic", "synthetic[:NAME]", "a built-in scene with ground truth (default: synthetic:tabletop)", nullptr,
-     &open_synthetic, &enumerate_synthetic, false, nullptr},
-    {"tum", "tum:DIR", "a TUM RGB-D sequence: depth.txt and 16-bit PNGs (5000 per metre)", nullptr,
-     &open_replay<hal::replay::TumDepthSensor>, nullptr, false, nullptr},
-    {"folder", "folder:DIR", "a 7-Scenes folder: frame-XXXXXX.depth.png in millimetres", nullptr,
-     &open_replay<hal::replay::FolderDepthSensor>, nullptr, false, nullptr},
-    {"oni", "oni:FILE", "an OpenNI2 recording (.oni)", nullptr, &open_backend<backends::make_openni2_sensor>, nullptr,
-     false, nullptr},
-    {"openni2", "openni2[:URI]", "a PrimeSense, Xtion or Carmine camera through OpenNI2", &always,
-     &open_backend<backends::make_openni2_sensor>, &enumerate_backend<backends::make_openni2_sensor>, true,
-     &usb_of_known_camera},
-    {"v4l2", "v4l2:/dev/videoN", "a UVC depth camera through V4L2 (Z16, Y16, Y10B)", &always, &open_v4l2,
-     &enumerate_backend<make_v4l2_default>, true, &usb_of_video_node},
-    {"freenect", "freenect[:INDEX]", "a Kinect v1 through libfreenect (or a fakenect dump)", &freenect_is_live,
-     &open_backend<backends::make_freenect_sensor>, &enumerate_backend<backends::make_freenect_sensor>, true,
-     &usb_of_known_camera},
-    {"auto", "auto", "the first camera any hardware scheme finds", nullptr, &open_first_device, nullptr, false,
-     nullptr},
-    {"flaky", "flaky:OPTIONS@URI", "URI behind a simulated cable that unplugs on command (tests)", nullptr, &open_flaky,
-     nullptr, false, nullptr},
+    {.name = "synthetic",
+     .usage = "synthetic[:NAME]",
+     .help = "a built-in scene with ground truth (default: synthetic:tabletop)",
+     .open = &open_synthetic,
+     .enumerate = &enumerate_synthetic},
+    {.name = "tum",
+     .usage = "tum:DIR",
+     .help = "a TUM RGB-D sequence: depth.txt and 16-bit PNGs (5000 per metre)",
+     .open = &open_replay<hal::replay::TumDepthSensor>},
+    {.name = "folder",
+     .usage = "folder:DIR",
+     .help = "a 7-Scenes folder: frame-XXXXXX.depth.png in millimetres",
+     .open = &open_replay<hal::replay::FolderDepthSensor>},
+    {.name = "oni",
+     .usage = "oni:FILE",
+     .help = "an OpenNI2 recording (.oni)",
+     .backend = "openni2",
+     .open = &open_backend<backends::make_openni2_sensor>},
+    {.name = "openni2",
+     .usage = "openni2[:URI]",
+     .help = "a PrimeSense, Xtion or Carmine camera through OpenNI2",
+     .backend = "openni2",
+     .live = &always,
+     .open = &open_backend<backends::make_openni2_sensor>,
+     .enumerate = &enumerate_backend<backends::make_openni2_sensor>,
+     .hardware = true,
+     .usb_device = &usb_of_known_camera},
+    {.name = "v4l2",
+     .usage = "v4l2:/dev/videoN",
+     .help = "a UVC depth camera through V4L2 (Z16, Y16, Y10B)",
+     .backend = "v4l2",
+     .live = &always,
+     .open = &open_v4l2,
+     .enumerate = &enumerate_backend<make_v4l2_default>,
+     .hardware = true,
+     .usb_device = &usb_of_video_node},
+    {.name = "freenect",
+     .usage = "freenect[:INDEX]",
+     .help = "a Kinect v1 through libfreenect (or a fakenect dump)",
+     .backend = "freenect",
+     .live = &freenect_is_live,
+     .open = &open_backend<backends::make_freenect_sensor>,
+     .enumerate = &enumerate_backend<backends::make_freenect_sensor>,
+     .hardware = true,
+     .usb_device = &usb_of_known_camera},
+    {.name = "auto",
+     .usage = "auto",
+     .help = "the first camera any hardware scheme finds",
+     .live = &auto_is_live,
+     .open = &open_first_device,
+     .usb_device = &usb_of_first_device},
+    {.name = "flaky",
+     .usage = "flaky:OPTIONS@URI",
+     .help = "URI behind a simulated cable that unplugs on command (tests)",
+     .open = &open_flaky},
 };
 
 std::string scheme_list() {
@@ -130,21 +167,20 @@ std::string scheme_list() {
   return text;
 }
 
-// "auto": the first device any hardware scheme finds, in the table's order; with none, one line
-// naming every scheme tried.
+// "auto": opens the device resolve_source picks.
 Status open_first_device(const std::string& uri, const SourceOptions& options, std::unique_ptr<hal::DepthSensor>& out) {
-  if (has_argument(uri))
-    return {StatusCode::invalid_argument, "source " + quote_text(uri) + ": auto takes no argument"};
-  std::vector<std::string_view> tried;
-  for (const SourceScheme& scheme : kSchemes) {
-    if (!scheme.hardware) continue;
-    tried.push_back(scheme.name);
-    std::vector<hal::SensorInfo> found;
-    if (!scheme.enumerate(found) || found.empty()) continue;
-    return open_source(found.front().uri, options, out);
-  }
-  Status none = hal::no_device_found(tried);
-  return {none.code(), none.message() + "; `scanforge devices` lists what is connected"};
+  std::string device;
+  if (Status s = resolve_source(uri, device); !s) return s;
+  return open_source(device, options, out);
+}
+
+// "auto" is a camera: live, unless this process runs under fakenect, whose Kinect is a replay.
+bool auto_is_live() { return !backends::fakenect_loaded(); }
+
+Status usb_of_first_device(const std::string& uri, hal::usb::UsbDeviceInfo& out) {
+  std::string device;
+  if (Status s = resolve_source(uri, device); !s) return s;
+  return usb_device_for_source(device, out);
 }
 
 // flaky:OPTIONS@INNER (hal/sim/depth_sensor_flaky.hpp): the inner source behind a cable that
@@ -187,6 +223,27 @@ std::unique_ptr<hal::DepthSensor> make_reconnecting(std::unique_ptr<hal::DepthSe
   auto live = std::make_unique<hal::ReconnectingSensor>(std::move(sensor), uri, policy);
   live->set_listener([](const Status& change) { std::cerr << "scanforge: " << change.message() << "\n"; });
   return live;
+}
+
+Status resolve_source(const std::string& uri, std::string& resolved) {
+  resolved = uri;
+  const SourceScheme* scheme = find_scheme(uri);
+  if (!scheme || std::string_view(scheme->name) != "auto") return Status::ok();
+  if (has_argument(uri))
+    return {StatusCode::invalid_argument, "source " + quote_text(uri) + ": auto takes no argument"};
+  // The first device any hardware scheme finds, in the table's order; with none, one line
+  // naming every scheme tried.
+  std::vector<std::string_view> tried;
+  for (const SourceScheme& candidate : kSchemes) {
+    if (!candidate.hardware || !candidate.enumerate) continue;
+    tried.push_back(candidate.name);
+    std::vector<hal::SensorInfo> found;
+    if (!candidate.enumerate(found) || found.empty()) continue;
+    resolved = found.front().uri;
+    return Status::ok();
+  }
+  Status none = hal::no_device_found(tried);
+  return {none.code(), none.message() + "; `scanforge devices` lists what is connected"};
 }
 
 Status open_source(const std::string& uri, const SourceOptions& options, std::unique_ptr<hal::DepthSensor>& out) {

@@ -189,6 +189,7 @@ Status ReconnectingSensor::read_until(DepthFrame& slot, std::int64_t deadline_ms
       case StatusCode::disconnected: lost(s, clock_.now_ms()); continue;
       case StatusCode::corrupt_data:
         ++corrupt_dropped_;  // dropped, never passed on; the next frame may be fine
+        if (policy_.tell_corrupt_frames) tell({s.code(), "corrupt frame dropped: " + s.message()});
         if (++corrupt_in_a_row >= kMaxCorruptInARow)
           return {StatusCode::corrupt_data, "source " + quote_text(uri_) + ": " + std::to_string(corrupt_in_a_row) +
                                                 " corrupt frames in a row (last: " + s.message() + ")"};

@@ -171,8 +171,8 @@ TEST_F(ApplianceFaults, TerminateExitsOneWhenTheHeldScanStillCannotBeWritten) {
 }
 
 TEST_F(ApplianceFaults, SensorUnpluggedMidScanPausesAndResumesTheSameScan) {
-  auto config = clip_config((dir_ / "scans").string());
-  config.sensor.uri = "flaky:disconnect_at=25&return_after_ms=600@" + sf::testing::clip_uri();
+  auto config = sf::testing::long_scan_config((dir_ / "scans").string());
+  config.sensor.uri = "flaky:disconnect_at=25&return_after_ms=600@" + sf::testing::long_scan_uri();
   ApplianceHarness h(config);
   std::string error;
   ASSERT_TRUE(h.start(error)) << error;

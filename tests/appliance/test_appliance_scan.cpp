@@ -21,6 +21,7 @@ namespace {
 namespace fs = std::filesystem;
 using sf::testing::ApplianceHarness;
 using sf::testing::clip_config;
+using sf::testing::long_scan_config;
 
 std::vector<std::uint8_t> bytes_of(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -66,7 +67,7 @@ TEST_F(ApplianceScan, FileSourceThatEndsSaysStopFinishesTheScanOnlyUntilItIsFini
 }
 
 TEST_F(ApplianceScan, StartStopScansExportsAndBroadcastsTheFiles) {
-  ApplianceHarness h(clip_config(exports().string()));
+  ApplianceHarness h(long_scan_config(exports().string()));
   std::string error;
   ASSERT_TRUE(h.start(error)) << error;
   ASSERT_TRUE(h.wait_state(State::idle)) << "never idle";
@@ -159,8 +160,7 @@ TEST_F(ApplianceScan, StartStopScansExportsAndBroadcastsTheFiles) {
       << (allocation_counter_sees_malloc() ? "" : "(operator new only: malloc is the sanitizer's)");
 }
 
-// A long press shorter than the default's 1.5 s: the clip's remaining 75 frames, replayed as
-// fast as the pipeline takes them, must not run out (sensor lost: paused) before it ends.
+// A long press shorter than the default's 1.5 s, so that the tests stay short.
 fw::app::ApplianceConfig short_long_press(fw::app::ApplianceConfig config) {
   config.buttons.timing.long_press_ms = 400;  // above ApplianceHarness::press's 300 ms
   return config;
@@ -168,7 +168,7 @@ fw::app::ApplianceConfig short_long_press(fw::app::ApplianceConfig config) {
 constexpr int kLongPressMs = 500;  // past short_long_press's long_press_ms
 
 TEST_F(ApplianceScan, LongPressDiscardsTheScan) {
-  ApplianceHarness h(short_long_press(clip_config(exports().string())));
+  ApplianceHarness h(short_long_press(long_scan_config(exports().string())));
   std::string error;
   ASSERT_TRUE(h.start(error)) << error;
   ASSERT_TRUE(h.wait_state(State::idle));
@@ -184,7 +184,7 @@ TEST_F(ApplianceScan, LongPressDiscardsTheScan) {
 }
 
 TEST_F(ApplianceScan, ResetClearsTheVolumeAndKeepsScanning) {
-  ApplianceHarness h(clip_config(exports().string()));
+  ApplianceHarness h(long_scan_config(exports().string()));
   std::string error;
   ASSERT_TRUE(h.start(error)) << error;
   ASSERT_TRUE(h.wait_state(State::idle));
@@ -225,7 +225,7 @@ TEST_F(ApplianceScan, TerminateFinishesAndExportsTheScanInProgress) {
 }
 
 TEST_F(ApplianceScan, TerminateAfterADiscardExportsNothing) {
-  ApplianceHarness h(short_long_press(clip_config(exports().string())), /*exit_when_idle=*/false);
+  ApplianceHarness h(short_long_press(long_scan_config(exports().string())), /*exit_when_idle=*/false);
   std::string error;
   ASSERT_TRUE(h.start(error)) << error;
   ASSERT_TRUE(h.wait_state(State::idle));

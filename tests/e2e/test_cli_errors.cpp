@@ -87,6 +87,9 @@ TEST(CliErrors, SkipBadFramesDropsAndCountsACorruptPngAndTheScanCompletes) {
                                dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("corrupt frames skipped: 1 (--skip-bad-frames)"), std::string::npos) << r.out;
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("scanforge: corrupt frame dropped: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(bad.filename().string()), std::string::npos) << "the line names the bad file: " << r.err;
   EXPECT_EQ(count_lines(read_text(dir / "t.txt")), 1 + 4) << "the bad frame has no pose";
   const auto report = nlohmann::json::parse(read_text(dir / "s.json"));
   EXPECT_EQ(report["frames"].get<int>(), 4);

@@ -28,6 +28,7 @@
 namespace sf::testing {
 
 inline std::string clip_uri() { return std::string("tum:") + SF_SOURCE_DIR + "/data/tum_fr1_rpy_clip"; }
+inline std::string long_scan_uri() { return "synthetic:tabletop"; }
 
 // A config for the clip: lossless (every frame scanned, the replay waits while idle), the
 // pipeline's defaults.
@@ -40,6 +41,15 @@ inline fw::app::ApplianceConfig clip_config(const std::string& export_dir) {
   c.export_files.dir = export_dir;
   c.lcm.url = "memq://";
   c.lcm.status_hz = 20;
+  return c;
+}
+
+// For tests that press a button mid-scan and expect the scan still going: the synthetic scene's
+// 300 frames, lossless. The clip's 85 frames, replayed as fast as a quiet machine takes them,
+// can run out during a press (300 ms) and pause the scan.
+inline fw::app::ApplianceConfig long_scan_config(const std::string& export_dir) {
+  fw::app::ApplianceConfig c = clip_config(export_dir);
+  c.sensor.uri = long_scan_uri();
   return c;
 }
 

@@ -38,10 +38,10 @@ Status builtin(std::vector<hal::SensorInfo>& out) {
 
 using Enumerate = Status (*)(std::vector<hal::SensorInfo>&);
 SourceScheme device_scheme(const char* name, Enumerate enumerate) {
-  return {name, name, "", nullptr, nullptr, enumerate, true, nullptr};
+  return {.name = name, .usage = name, .enumerate = enumerate, .hardware = true};
 }
 SourceScheme builtin_scheme(const char* name, Enumerate enumerate) {
-  return {name, name, "", nullptr, nullptr, enumerate, false, nullptr};
+  return {.name = name, .usage = name, .enumerate = enumerate};
 }
 
 TEST(Devices, NoHardwareSaysSoNamingEveryBackendTried) {

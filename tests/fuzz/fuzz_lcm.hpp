@@ -1,5 +1,5 @@
 #pragma once
-// Shared by the fuzz_lcm_* targets (the checked LCM decoders of firmware/bus/messages.hpp).
+// Shared by the fuzz_lcm_* targets (the checked LCM decoders of bus/messages.hpp).
 #include <cstdint>
 #include <cstring>
 #include <string>

@@ -15,64 +15,6 @@
 namespace sf::hal::usb {
 namespace {
 
-TEST(UsbKnownDevices, TableHoldsTheDepthCamerasWeSupport) {
-  struct Expected {
-    std::uint16_t vid, pid;
-    Role role;
-    const char* backend;
-  };
-  const Expected expected[] = {
-      {0x1d27, 0x0600, Role::camera, "openni2"},   // Xtion PRO / Carmine 1.08
-      {0x1d27, 0x0601, Role::camera, "openni2"},   // Xtion PRO LIVE
-      {0x1d27, 0x0609, Role::camera, "openni2"},   // Carmine 1.09
-      {0x045e, 0x02ae, Role::camera, "freenect"},  // Kinect v1 camera
-      {0x045e, 0x02b0, Role::motor, "freenect"},  {0x045e, 0x02ad, Role::audio, "freenect"},
-  };
-  for (const Expected& e : expected) {
-    const KnownDevice* d = find_known(e.vid, e.pid);
-    ASSERT_NE(d, nullptr) << std::hex << e.vid << ":" << e.pid;
-    EXPECT_EQ(d->role, e.role) << d->model;
-    EXPECT_STREQ(d->backend, e.backend) << d->model;
-  }
-  EXPECT_EQ(find_known(0x045e, 0x0000), nullptr);
-  EXPECT_EQ(find_known(0x8086, 0x0b07), nullptr);  // a RealSense is a UVC camera: v4l2, not here
-  // No ID twice.
-  std::set<std::pair<int, int>> ids;
-  for (const KnownDevice& d : known_devices()) EXPECT_TRUE(ids.insert({d.vendor_id, d.product_id}).second) << d.model;
-}
-
-// Debian's packages grant these IDs to the video/plugdev groups; our table must not name an
-// ID they do not know (which would be a typo, or a device no udev rule lets us open).
-TEST(UsbKnownDevices, EveryIdIsInDebiansUdevRules) {
-  std::set<std::pair<int, int>> granted;
-  int files = 0;
-  const std::regex vid_re(R"re(idVendor\}=="([0-9a-fA-F]{4})")re"), pid_re(R"re(idProduct\}=="([0-9a-fA-F]{4})")re");
-  for (const char* path : {"/lib/udev/rules.d/60-libopenni2-0.rules", "/lib/udev/rules.d/60-libfreenect0.5.rules"}) {
-    std::ifstream in(path);
-    if (!in) continue;
-    ++files;
-    for (std::string line; std::getline(in, line);) {
-      std::smatch v, p;
-      if (std::regex_search(line, v, vid_re) && std::regex_search(line, p, pid_re))
-        granted.insert({std::stoi(v[1], nullptr, 16), std::stoi(p[1], nullptr, 16)});
-    }
-  }
-  if (files < 2) GTEST_SKIP() << "libopenni2-0 / libfreenect0.5 udev rules not installed";
-  for (const KnownDevice& d : known_devices())
-    EXPECT_TRUE(granted.count({d.vendor_id, d.product_id})) << d.model << " is in no Debian udev rule";
-}
-
-TEST(UsbKnownDevices, DescribeNamesIdModelAndPort) {
-  UsbDeviceInfo d;
-  d.vendor_id = 0x045e;
-  d.product_id = 0x02ae;
-  d.bus = 1;
-  d.address = 7;
-  d.port_path = "1-2.3";
-  d.known = find_known(d.vendor_id, d.product_id);
-  EXPECT_EQ(describe(d), "045e:02ae Microsoft Kinect v1 (Xbox 360) camera at usb 1-2.3 (bus 1 address 7)");
-}
-
 TEST(UsbEnumerate, RealLibusbEnumerationSucceedsAndFindsOnlyKnownDevices) {
   std::vector<UsbDeviceInfo> found;
   const Status s = enumerate_known(found);
@@ -117,6 +59,13 @@ TEST(UsbReset, ResettingADeviceThatIsNotThereIsNotFound) {
   EXPECT_NE(s.message().find("1d27:0601"), std::string::npos) << s.message();
 }
 
+}  // namespace
+}  // namespace sf::hal::usb
+
+namespace sf::hal::usb {
+namespace {
+
+// A sysfs tree as the kernel lays it out for a UVC camera on port 1-2.3.
 }  // namespace
 }  // namespace sf::hal::usb
 

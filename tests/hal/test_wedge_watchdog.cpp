@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "hal/usb/usb_devices.hpp"
+#include "hal/usb_cameras.hpp"
 
 namespace sf::hal::usb {
 namespace {

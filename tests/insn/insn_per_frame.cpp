@@ -19,6 +19,7 @@
 #include <utility>
 #include <vector>
 
+#include "base/env.hpp"
 #include "hal/replay/depth_sensor_tum.hpp"
 #include "pipeline/fixed/icp_fast.hpp"
 #include "pipeline/fixed/maps_fast.hpp"
@@ -176,8 +177,7 @@ int main(int argc, char** argv) {
 
   sf::pipe::PipelineConfig config;
   config.kernels = engine == "float-ref" ? sf::pipe::KernelEngine::float_ref : sf::pipe::KernelEngine::fixed;
-  const char* scalar = std::getenv("SCANFORGE_FORCE_SCALAR");
-  config.force_scalar = scalar != nullptr && *scalar != '\0' && std::string_view(scalar) != "0";
+  config.force_scalar = sf::env_flag("SCANFORGE_FORCE_SCALAR");
   sf::pipe::Pipeline pipeline;
   std::string error;
   if (!pipeline.init(config, K, &error)) return fail(error);

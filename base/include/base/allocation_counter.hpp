@@ -1,7 +1,8 @@
 #pragma once
 // Counts heap allocations made by the calling thread while a scope is armed. The hooks replace
 // the global operator new family and, outside sanitizer builds, malloc/calloc/realloc, so
-// allocations inside C libraries (libpng, zlib) are seen too.
+// allocations inside C libraries (libpng, zlib) are seen too. The hooks are the library
+// sf_allocation_counter, apart from sf_base, so that only the binaries that link it carry them.
 #include <cstdint>
 
 namespace sf {

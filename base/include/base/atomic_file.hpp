@@ -24,6 +24,11 @@ std::string cannot_write_prefix(const char* what, const std::string& path, const
 bool write_file_atomic(const std::string& path, const char* what, const std::function<bool(std::FILE*)>& writer,
                        std::string& error);
 
+// Where the output of a run that failed goes: "scan.ply" becomes "scan.partial.ply" and "dump"
+// "dump.partial", so that what was made is kept but never taken for, or written over, a
+// complete one.
+std::string partial_path(const std::string& path);
+
 // Creates dir and its parents when missing, as an output directory must exist before a write.
 // what names it in the one-line error ("--mesh-dir").
 Status create_output_directory(const std::string& dir, const char* what);

@@ -1,5 +1,6 @@
 #pragma once
-// Every hal call returns an explicit Status that the caller must look at.
+// What every call that can fail returns (hal, bus, firmware): a code and one line for the user,
+// which the caller must look at.
 #include <string>
 #include <utility>
 

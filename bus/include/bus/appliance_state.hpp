@@ -17,6 +17,7 @@ enum class ApplianceState : std::int8_t {
   error,          // ERROR lit, with a reason; a press of RESET clears it
 };
 inline constexpr int kApplianceStateCount = 8;
+static_assert(static_cast<int>(ApplianceState::error) + 1 == kApplianceStateCount, "a state was added: count it");
 
 const char* to_string(ApplianceState state);  // "boot", "idle", "scanning", "lost_tracking", ...
 bool parse_state(const char* name, ApplianceState& out);

@@ -1,5 +1,5 @@
 #pragma once
-// Checked decoding of the LCM message types (firmware/messages/*.lcm). lcm-gen's own decode
+// Checked decoding of the LCM message types (bus/messages/*.lcm). lcm-gen's own decode
 // trusts the lengths it reads (a string length of 0 or a negative array size makes it allocate
 // without bound or read out of range), so every decoder here first walks the wire format
 // itself, then decodes, then checks the values. A malformed message is rejected with

@@ -4,7 +4,7 @@
 // these calls; for a backend left out, CMake builds firmware/src/backends/<name>_off.cpp
 // instead, whose calls return StatusCode::unsupported naming the option.
 #include <memory>
-#include <span>
+#include <string>
 #include <vector>
 
 #include "base/status.hpp"
@@ -14,17 +14,9 @@
 #include "hal/frame_recorder.hpp"
 #include "hal/gpio_chip.hpp"
 #include "hal/leds.hpp"
-#include "hal/usb_device.hpp"
+#include "hal/usb_cameras.hpp"
 
 namespace sf::fw::backends {
-
-struct BackendInfo {
-  const char* name;    // "openni2"
-  const char* option;  // "SCANFORGE_WITH_OPENNI2"
-  bool built;
-};
-// Every optional backend, built or not.
-std::span<const BackendInfo> optional_backends();
 
 // OpenNI2 (sf_hal_openni2): PrimeSense-class cameras and .oni files.
 Status make_openni2_sensor(std::unique_ptr<hal::DepthSensor>& out);
@@ -49,7 +41,8 @@ Status open_gpiod_buttons(const app::ButtonsSettings& settings, std::unique_ptr<
 Status open_gpiod_leds(const app::LedsSettings& settings, std::unique_ptr<hal::Leds>& out);
 Status list_gpio_chips(std::vector<hal::GpioChipInfo>& out);
 
-// The error of a call into a backend that this build left out.
-Status not_built(const char* backend);
+// The error of a call into a backend that this build left out: unsupported, naming the option
+// that builds it (backend "openni2": SCANFORGE_WITH_OPENNI2).
+Status not_built(const std::string& backend);
 
 }  // namespace sf::fw::backends

@@ -9,7 +9,7 @@
 
 #include "firmware/frame_ring.hpp"
 #include "hal/depth_sensor.hpp"
-#include "hal/usb_device.hpp"
+#include "hal/usb_cameras.hpp"
 
 namespace sf::fw {
 

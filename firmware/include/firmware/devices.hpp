@@ -5,7 +5,7 @@
 
 #include "firmware/sources.hpp"
 #include "hal/gpio_chip.hpp"
-#include "hal/usb_device.hpp"
+#include "hal/usb_cameras.hpp"
 
 namespace sf::fw {
 

@@ -182,8 +182,8 @@ void Appliance::check_sensor() {
   if (s != State::scanning && s != State::lost_tracking) return;
   if (ring_.drained()) {
     const Status why = ring_.closing_status();
-    set_error("the sensor delivers no more frames (" + why.message() + "); STOP finishes the scan");
-    error_holds_while_scanning_ = true;
+    set_error("the sensor delivers no more frames (" + why.message() + "); STOP finishes the scan",
+              ErrorScope::until_scan_ends);
     raise(Event::sensor_lost);
   } else if (capture_.sensor_away() && !ring_.has_frame()) {  // the frames read before go first
     set_error("the sensor is away (unplugged?); the scan resumes when it is back");
@@ -319,12 +319,11 @@ void Appliance::perform(Action action) {
       frame_times_count_ = 0;
       scan_started_ms_ = devices_.clock.now_ms();
       last_result_ = {};
-      if (action == Action::begin_scan || (action == Action::discard_scan && error_holds_while_scanning_))
-        set_error("");
+      if (action == Action::begin_scan || (action == Action::discard_scan && error_ends_with_scan_)) set_error("");
       break;
     case Action::finalize_scan:
       // "STOP finishes the scan" held while the scan waited for STOP; the scan is finished now.
-      if (error_holds_while_scanning_) set_error("");
+      if (error_ends_with_scan_) set_error("");
       say("scanforge: scan finished: %lld frames (%lld tracked, %lld lost); extracting the mesh",
           static_cast<long long>(scan_frames_), static_cast<long long>(scan_tracked_),
           static_cast<long long>(scan_lost_));

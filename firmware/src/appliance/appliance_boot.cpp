@@ -90,7 +90,11 @@ bool Appliance::boot_sensor(std::string& error, bool& fatal) {
   hal::usb::UsbDeviceInfo usb_device;
   if (devices_.live_source && usb_device_for_source(config_.sensor.uri, usb_device)) {
     // Tests inject a resetter; a build without libusb has none and resets nothing.
-    if (!usb_resetter_) (void)backends::make_usb_resetter(usb_resetter_);
+    if (!usb_resetter_) {
+      if (Status made = backends::make_usb_resetter(usb_resetter_); !made)
+        say("scanforge: %s is not reset if its frames stop: %s", hal::usb::describe(usb_device).c_str(),
+            made.message().c_str());
+    }
     if (usb_resetter_) {
       wedge_ = std::make_unique<hal::usb::WedgeRecovery>(usb_device, *usb_resetter_);
       capture.wedge = wedge_.get();

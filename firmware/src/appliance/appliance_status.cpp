@@ -21,8 +21,8 @@ void Appliance::say(const char* format, ...) {
   va_end(args);
 }
 
-void Appliance::set_error(std::string_view text) {
-  error_holds_while_scanning_ = false;
+void Appliance::set_error(std::string_view text, ErrorScope scope) {
+  error_ends_with_scan_ = scope == ErrorScope::until_scan_ends;
   last_error_size_ = std::min(text.size(), last_error_.size());
   std::memcpy(last_error_.data(), text.data(), last_error_size_);
 }

@@ -8,9 +8,11 @@ namespace sf::fw::app {
 
 Status OpenLaterSensor::open(std::string_view uri) {
   uri_ = std::string(uri);
+  std::string device;  // "auto" is resolved at each attempt: the camera may be another one now
+  if (Status s = resolve_source(uri_, device); !s) return s;
   std::unique_ptr<hal::DepthSensor> sensor;
-  if (Status s = open_source(uri_, options_, sensor); !s) return s;
-  if (is_live_source(uri_)) sensor = make_reconnecting(std::move(sensor), uri_, live_policy_);
+  if (Status s = open_source(device, options_, sensor); !s) return s;
+  if (is_live_source(device)) sensor = make_reconnecting(std::move(sensor), device, live_policy_);
   inner_ = std::move(sensor);
   return Status::ok();
 }

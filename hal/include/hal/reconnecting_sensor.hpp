@@ -25,9 +25,10 @@
 namespace sf::hal {
 
 struct ReconnectPolicy {
-  int initial_backoff_ms = 100;  // first attempt this long after the unplug
-  int max_backoff_ms = 2000;     // each failed attempt doubles the wait, up to this
-  int give_up_after_ms = 0;      // read() returns `disconnected` after this long (0: never)
+  int initial_backoff_ms = 100;      // first attempt this long after the unplug
+  int max_backoff_ms = 2000;         // each failed attempt doubles the wait, up to this
+  int give_up_after_ms = 0;          // read() returns `disconnected` after this long (0: never)
+  bool tell_corrupt_frames = false;  // each dropped corrupt frame to the listener too (replays)
 };
 // invalid_argument naming the field.
 Status validate(const ReconnectPolicy& policy);

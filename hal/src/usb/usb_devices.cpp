@@ -2,15 +2,8 @@
 
 #include <libusb.h>
 
-#include <algorithm>
 #include <array>
-#include <cmath>
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
-#include <system_error>
-
-#include "base/quote.hpp"
+#include <string>
 
 namespace sf::hal::usb {
 namespace {

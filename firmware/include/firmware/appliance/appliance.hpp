@@ -101,7 +101,10 @@ class Appliance {
   void say(const char* format, ...) __attribute__((format(printf, 2, 3)));
   void entered(State from, Event event);
   void apply_leds();
-  void set_error(std::string_view text);
+  // until_scan_ends: what the text says is true only inside the scan ("STOP finishes the
+  // scan"), so finishing or discarding the scan clears it.
+  enum class ErrorScope { until_cleared, until_scan_ends };
+  void set_error(std::string_view text, ErrorScope scope = ErrorScope::until_cleared);
 
   void poll_buttons();
   void poll_remote();
@@ -160,8 +163,8 @@ class Appliance {
   bool export_in_flight_ = false;    // a finalize or write request not answered yet
   std::array<char, 200> last_error_{};
   std::size_t last_error_size_ = 0;
-  bool error_holds_while_scanning_ = false;  // last_error is true only until the scan finishes
-  std::uint64_t frames_seen_ = 0;            // taken from the ring, any state (the stall hook counts these)
+  bool error_ends_with_scan_ = false;  // last_error was set with ErrorScope::until_scan_ends
+  std::uint64_t frames_seen_ = 0;      // taken from the ring, any state (the stall hook counts these)
   std::uint64_t stall_at_frame_ = 0;
   int stall_ms_ = 0;
   bool trace_ = false;

@@ -5,7 +5,7 @@
 #include <memory>
 #include <vector>
 
-#include "hal/usb_device.hpp"
+#include "hal/usb_cameras.hpp"
 
 namespace sf::hal::usb {
 

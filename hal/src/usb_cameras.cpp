@@ -1,4 +1,4 @@
-#include "hal/usb_device.hpp"
+#include "hal/usb_cameras.hpp"
 
 #include <cmath>
 #include <cstdio>
