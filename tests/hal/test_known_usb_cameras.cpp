@@ -72,12 +72,6 @@ TEST(UsbKnownDevices, DescribeNamesIdModelAndPort) {
   EXPECT_EQ(describe(d), "045e:02ae Microsoft Kinect v1 (Xbox 360) camera at usb 1-2.3 (bus 1 address 7)");
 }
 
-}  // namespace
-}  // namespace sf::hal::usb
-
-namespace sf::hal::usb {
-namespace {
-
 // A sysfs tree as the kernel lays it out for a UVC camera on port 1-2.3.
 TEST(UsbVideoNode, FindsTheUsbDeviceBehindAV4l2Node) {
   namespace fs = std::filesystem;

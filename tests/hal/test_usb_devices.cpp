@@ -1,12 +1,8 @@
 // USB enumeration and hotplug on the real libusb-1.0 (this machine has no camera, and may
 // have no USB bus at all: the calls must still succeed and find nothing).
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
-#include <regex>
-#include <set>
 #include <string>
-#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -57,51 +53,6 @@ TEST(UsbReset, ResettingADeviceThatIsNotThereIsNotFound) {
   const Status s = make_libusb_resetter()->reset(ghost);
   EXPECT_EQ(s.code(), StatusCode::not_found);
   EXPECT_NE(s.message().find("1d27:0601"), std::string::npos) << s.message();
-}
-
-}  // namespace
-}  // namespace sf::hal::usb
-
-namespace sf::hal::usb {
-namespace {
-
-// A sysfs tree as the kernel lays it out for a UVC camera on port 1-2.3.
-}  // namespace
-}  // namespace sf::hal::usb
-
-namespace sf::hal::usb {
-namespace {
-
-// A sysfs tree as the kernel lays it out for a UVC camera on port 1-2.3.
-TEST(UsbVideoNode, FindsTheUsbDeviceBehindAV4l2Node) {
-  namespace fs = std::filesystem;
-  const fs::path root = fs::temp_directory_path() / "sf_usb_sysfs";
-  fs::remove_all(root);
-  const fs::path dev = root / "devices/pci0000:00/0000:00:14.0/usb1/1-2/1-2.3";
-  fs::create_directories(dev / "1-2.3:1.0/video4linux/video2");
-  const auto put = [&](const char* name, const char* value) { std::ofstream(dev / name) << value << "\n"; };
-  put("idVendor", "8086");
-  put("idProduct", "0b07");
-  put("busnum", "1");
-  put("devnum", "12");
-  fs::create_directories(root / "class/video4linux/video2");
-  fs::create_directory_symlink(dev / "1-2.3:1.0", root / "class/video4linux/video2/device");
-  UsbDeviceInfo info;
-  const Status s = usb_device_for_video_node("/dev/video2", info, root.string());
-  ASSERT_TRUE(s.is_ok()) << s.message();
-  EXPECT_EQ(info.vendor_id, 0x8086);
-  EXPECT_EQ(info.product_id, 0x0b07);
-  EXPECT_EQ(info.bus, 1);
-  EXPECT_EQ(info.address, 12);
-  EXPECT_EQ(info.port_path, "1-2.3");
-  EXPECT_EQ(info.known, nullptr);  // a RealSense: resettable, but not in the OpenNI2/freenect table
-  EXPECT_EQ(usb_device_for_video_node("/dev/video9", info, root.string()).code(), StatusCode::not_found);
-  fs::remove_all(root);
-}
-
-TEST(UsbVideoNode, NoSuchNodeOnThisMachineIsNotFound) {
-  UsbDeviceInfo info;
-  EXPECT_EQ(usb_device_for_video_node("/dev/video-scanforge-missing", info).code(), StatusCode::not_found);
 }
 
 }  // namespace
