@@ -12,6 +12,7 @@
 
 namespace {
 
+using namespace sf;
 using namespace sf::hal;
 
 std::string to_script(const std::vector<sim::ScriptStep>& steps) {

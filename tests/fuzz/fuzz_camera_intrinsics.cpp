@@ -9,6 +9,7 @@
 #include "hal/replay/replay_files.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  using namespace sf;
   using namespace sf::hal;
   const auto file = sf::fuzz::ScratchDir::get().write("camera-intrinsics.txt", data, size);
   replay::CameraMatrix m{-1.0f, -2.0f, -3.0f, -4.0f};

@@ -11,6 +11,7 @@
 
 namespace {
 
+using namespace sf;
 using namespace sf::hal;
 
 std::string to_uri(const sim::FlakyOptions& o, const std::string& inner) {

@@ -19,6 +19,7 @@ bool mentions_non_finite(const std::uint8_t* data, std::size_t size) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  using namespace sf;
   using namespace sf::hal;
   const auto file = sf::fuzz::ScratchDir::get().write("frame-000000.pose.txt", data, size);
   sf::pipe::Pose sentinel = sf::pipe::Pose::Identity();

@@ -10,6 +10,7 @@
 
 namespace {
 
+using namespace sf;
 using namespace sf::hal;
 using synthetic::SyntheticOptions;
 

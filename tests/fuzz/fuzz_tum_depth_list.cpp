@@ -13,6 +13,7 @@
 
 namespace {
 
+using namespace sf;
 using namespace sf::hal;
 
 // tests/fuzz/corpus/png_depth/valid_4x3_grey16.png (make_png_seeds.py --c-array).

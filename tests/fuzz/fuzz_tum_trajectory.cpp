@@ -49,6 +49,7 @@ Eigen::Matrix3d rotation_of(const Line& v) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  using namespace sf;
   using namespace sf::hal;
   const auto file = sf::fuzz::ScratchDir::get().write("groundtruth.txt", data, size);
   std::vector<replay::TimedPose> poses(2);  // must be replaced, not appended to
