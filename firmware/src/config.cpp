@@ -56,32 +56,26 @@ RefusedByte first_refused_byte(std::string_view text) {
     }
     switch (state) {
       case State::normal:
-        if (c == '#')
-          state = State::comment;
+        if (c == '#') state = State::comment;
         else if (rest.starts_with("\"\"\"")) {
           state = State::multi_basic;
           i += 2;
         } else if (rest.starts_with("'''")) {
           state = State::multi_literal;
           i += 2;
-        } else if (c == '"')
-          state = State::basic;
-        else if (c == '\'')
-          state = State::literal;
+        } else if (c == '"') state = State::basic;
+        else if (c == '\'') state = State::literal;
         break;
       case State::comment: break;
       case State::basic:
-        if (c == '\\')
-          escaped = true;
-        else if (c == '"')
-          state = State::normal;
+        if (c == '\\') escaped = true;
+        else if (c == '"') state = State::normal;
         break;
       case State::literal:
         if (c == '\'') state = State::normal;
         break;
       case State::multi_basic:
-        if (c == '\\')
-          escaped = true;
+        if (c == '\\') escaped = true;
         else if (rest.starts_with("\"\"\"")) {
           state = State::normal;
           i += 2;

@@ -85,8 +85,7 @@ int run_devices() {
   std::vector<hal::GpioChipInfo> chips;
   if (const Status s = backends::list_gpio_chips(chips); !s)
     std::cerr << "scanforge: gpiod: " << escape_text(s.message()) << "\n";
-  else
-    list_gpio_chips(chips, std::cout);
+  else list_gpio_chips(chips, std::cout);
   return code;
 }
 

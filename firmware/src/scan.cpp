@@ -115,10 +115,8 @@ Status open_scan_source(const ScanOptions& options, const std::string& uri, std:
   // A live camera that is unplugged mid-scan is reopened when it comes back, and the scan
   // carries on from where it was (kScanReconnectPolicy: gives up after 30 s). The same wrapper
   // drops and counts corrupt frames, which --skip-bad-frames asks for a replay too.
-  if (is_live_source(uri))
-    sensor = make_reconnecting(std::move(sensor), uri);
-  else if (options.skip_bad_frames)
-    sensor = make_reconnecting(std::move(sensor), uri, kSkipBadFramesPolicy);
+  if (is_live_source(uri)) sensor = make_reconnecting(std::move(sensor), uri);
+  else if (options.skip_bad_frames) sensor = make_reconnecting(std::move(sensor), uri, kSkipBadFramesPolicy);
   if (Status s = sensor->intrinsics(K); !s) return s;
   if (!options.intrinsics.empty()) {
     IntrinsicsArg given;

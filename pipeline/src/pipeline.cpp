@@ -219,10 +219,8 @@ TrackResult Pipeline::search_stage(const IcpConfig& icp) {
 }
 
 void Pipeline::extract_mesh(Mesh& out) const {
-  if (fixed())
-    extract_mesh_q15(volume_, out);
-  else
-    pipe::extract_mesh(volume_, out);
+  if (fixed()) extract_mesh_q15(volume_, out);
+  else pipe::extract_mesh(volume_, out);
   const Eigen::Matrix3f R = T_world_from_volume_.linear().cast<float>();
   const Eigen::Vector3f t = T_world_from_volume_.translation().cast<float>();
   for (auto& v : out.vertices) v = R * v + t;

@@ -225,8 +225,7 @@ void BM_ImageBilateral(benchmark::State& state, Engine e) {
     const std::size_t k = i++ % kFrames;
     if (e == Engine::float_ref)
       (void)pipe::bilateral_filter(f.depth_m[k].view(), pipe::bilateral_params(pc), out_m.view());
-    else
-      (void)pipe::bilateral_u16(f.depth_q[k].view(), tables, out_q.view(), path);
+    else (void)pipe::bilateral_u16(f.depth_q[k].view(), tables, out_q.view(), path);
     benchmark::ClobberMemory();
   }
   label(state, e);
@@ -249,10 +248,8 @@ void BM_ImagePyramid(benchmark::State& state, Engine e) {
   std::size_t i = 0;
   for (auto _ : state) {
     const std::size_t k = i++ % kFrames;
-    if (e == Engine::float_ref)
-      (void)pipe::build_pyramid(f.filtered_m[k].view(), sigma, fm.pyramid);
-    else
-      (void)pipe::build_pyramid_u16(f.filtered_q[k].view(), sigma, xm.pyramid, path);
+    if (e == Engine::float_ref) (void)pipe::build_pyramid(f.filtered_m[k].view(), sigma, fm.pyramid);
+    else (void)pipe::build_pyramid_u16(f.filtered_q[k].view(), sigma, xm.pyramid, path);
     benchmark::ClobberMemory();
   }
   label(state, e);
@@ -274,10 +271,8 @@ void BM_ImageMaps(benchmark::State& state, Engine e) {
   (void)pipe::build_pyramid_u16(f.filtered_q[0].view(), sigma, xm.pyramid, pipe::SimdPath::scalar);
   const pipe::SimdPath path = path_of(e);
   for (auto _ : state) {
-    if (e == Engine::float_ref)
-      fm.run_maps(f);
-    else
-      xm.run_maps(path);
+    if (e == Engine::float_ref) fm.run_maps(f);
+    else xm.run_maps(path);
     benchmark::ClobberMemory();
   }
   label(state, e);

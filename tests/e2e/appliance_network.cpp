@@ -48,10 +48,8 @@ std::vector<std::string> states_printed(const std::string& scanmon_out) {
   std::istringstream lines(scanmon_out);
   std::smatch m;
   for (std::string line; std::getline(lines, line);) {
-    if (std::regex_match(line, m, first))
-      states.push_back(m[1]);
-    else if (std::regex_match(line, m, change))
-      states.push_back(m[2]);
+    if (std::regex_match(line, m, first)) states.push_back(m[1]);
+    else if (std::regex_match(line, m, change)) states.push_back(m[2]);
   }
   return states;
 }
@@ -88,10 +86,8 @@ std::map<std::string, LoggedChannel> logged_channels(const std::string& log_path
   if (!log.good()) return out;
   while (const lcm::LogEvent* event = log.readNextEvent()) {
     LoggedChannel& c = out[event->channel];
-    if (c.messages > 0)
-      c.max_gap_us = std::max(c.max_gap_us, event->timestamp - c.last_utime);
-    else
-      c.first_utime = event->timestamp;
+    if (c.messages > 0) c.max_gap_us = std::max(c.max_gap_us, event->timestamp - c.last_utime);
+    else c.first_utime = event->timestamp;
     c.last_utime = event->timestamp;
     ++c.messages;
   }

@@ -216,10 +216,8 @@ class ApplianceHarness {
                         [this](const std::string&, const void* data, std::size_t size, std::int64_t) {
                           scanforge::status_t s;
                           std::lock_guard lock(mutex_);
-                          if (bus::decode_status(data, size, s))
-                            statuses_.push_back(s);
-                          else
-                            ++bad_messages_;
+                          if (bus::decode_status(data, size, s)) statuses_.push_back(s);
+                          else ++bad_messages_;
                         });
     (void)bus.subscribe(bus::kPreviewChannel,
                         [this](const std::string&, const void* data, std::size_t size, std::int64_t) {

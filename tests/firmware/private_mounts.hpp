@@ -66,8 +66,7 @@ inline std::string in_private_mounts(const std::function<std::string()>& body) {
       }
       if (mount(nullptr, "/", nullptr, MS_REC | MS_PRIVATE, nullptr) != 0)
         result = std::string("SKIP: cannot make / private in the new namespace: ") + std::strerror(errno);
-      else
-        result = body();
+      else result = body();
     }
     (void)!write(fds[1], result.data(), result.size());
     close(fds[1]);

@@ -37,10 +37,8 @@ TEST_F(ExportNaming, BaseNameIsLocalTimeToTheSecond) {
   setenv("TZ", "CET-1", 1);  // one hour east of UTC
   tzset();
   EXPECT_EQ(scan_base_name(static_cast<std::time_t>(1797447901)), "scan-20261216-200501");
-  if (old_tz)
-    setenv("TZ", saved.c_str(), 1);
-  else
-    unsetenv("TZ");
+  if (old_tz) setenv("TZ", saved.c_str(), 1);
+  else unsetenv("TZ");
   tzset();
   EXPECT_TRUE(std::regex_match(scan_base_name(std::time(nullptr)), std::regex("scan-[0-9]{8}-[0-9]{6}")));
 }

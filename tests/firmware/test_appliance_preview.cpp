@@ -18,13 +18,10 @@ TEST(AppliancePreview, ShadesNormalsByALightAtTheCamera) {
   maps.init(320, 240);
   for (int y = 0; y < 240; ++y)
     for (int x = 0; x < 320; ++x) {
-      Eigen::Vector3f n(kNaN, kNaN, kNaN);  // no hit
-      if (x < 100)
-        n = Eigen::Vector3f(0, 0, -1);  // faces the camera
-      else if (x < 200)
-        n = Eigen::Vector3f(0, -1, -1).normalized();  // 45 degrees off
-      else if (x < 300)
-        n = Eigen::Vector3f(0, 0, 1);  // faces away
+      Eigen::Vector3f n(kNaN, kNaN, kNaN);                            // no hit
+      if (x < 100) n = Eigen::Vector3f(0, 0, -1);                     // faces the camera
+      else if (x < 200) n = Eigen::Vector3f(0, -1, -1).normalized();  // 45 degrees off
+      else if (x < 300) n = Eigen::Vector3f(0, 0, 1);                 // faces away
       maps.normals.at(x, y) = n;
     }
   std::vector<std::uint8_t> pixels(160 * 120, 77);

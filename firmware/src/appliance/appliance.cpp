@@ -152,10 +152,8 @@ void Appliance::process(const hal::DepthFrame& frame) {
   ++scan_frames_;
   frame_times_ms_[frame_times_count_++ % frame_times_ms_.size()] = devices_.clock.now_ms();
   const bool tracked = last_result_.track.state == pipe::TrackingState::ok;
-  if (tracked)
-    ++scan_tracked_;
-  else
-    ++scan_lost_;
+  if (tracked) ++scan_tracked_;
+  else ++scan_lost_;
   if (last_result_.deadline_level > 0) ++degraded_frames_;
 
   const std::int64_t now = devices_.clock.now_ms();
@@ -171,10 +169,8 @@ void Appliance::process(const hal::DepthFrame& frame) {
                    preview_.width, preview_.height);
     (void)io_.previews().push(preview_);  // full: the I/O thread is behind, and this one is dropped
   }
-  if (state_ == State::scanning && !tracked)
-    raise(Event::tracking_lost);
-  else if (state_ == State::lost_tracking && tracked)
-    raise(Event::tracking_recovered);
+  if (state_ == State::scanning && !tracked) raise(Event::tracking_lost);
+  else if (state_ == State::lost_tracking && tracked) raise(Event::tracking_recovered);
 }
 
 void Appliance::check_sensor() {
@@ -210,8 +206,7 @@ void Appliance::poll_buttons() {
     switch (event.button) {
       case hal::Button::start_stop:
         // A short press acts on release, so that a long press is never also a START or STOP.
-        if (event.edge == hal::ButtonEdge::long_press)
-          raise(Event::start_stop_long);
+        if (event.edge == hal::ButtonEdge::long_press) raise(Event::start_stop_long);
         else if (event.edge == hal::ButtonEdge::release && event.held_ms < config_.buttons.timing.long_press_ms)
           raise(Event::start_stop_pressed);
         break;
@@ -234,12 +229,9 @@ void Appliance::poll_remote() {
     }
     const State s = state_.load();
     // START only starts and STOP only stops: a START that arrives twice never ends the scan.
-    if (command.command == scanforge::command_t::START && s == State::idle)
-      raise(Event::start_stop_pressed);
-    else if (command.command == scanforge::command_t::STOP && scanning_state())
-      raise(Event::start_stop_pressed);
-    else if (command.command == scanforge::command_t::EXPORT)
-      raise(Event::export_pressed);
+    if (command.command == scanforge::command_t::START && s == State::idle) raise(Event::start_stop_pressed);
+    else if (command.command == scanforge::command_t::STOP && scanning_state()) raise(Event::start_stop_pressed);
+    else if (command.command == scanforge::command_t::EXPORT) raise(Event::export_pressed);
   }
 }
 

@@ -36,8 +36,7 @@ void Appliance::entered(State from, Event event) {
   if (last_error_size_ > 0)
     std::snprintf(line, sizeof line, "%s: %.*s", to_string(now), static_cast<int>(last_error_size_),
                   last_error_.data());
-  else
-    std::snprintf(line, sizeof line, "%s", to_string(now));
+  else std::snprintf(line, sizeof line, "%s", to_string(now));
   notifier_.status(line);
   // Up, also when it waits for a sensor in ERROR: systemd must not restart what reports why.
   if (from == State::boot && (now == State::idle || sensor_missing_)) notifier_.ready();
@@ -49,30 +48,20 @@ void Appliance::apply_leds() {
   const State s = state_.load();
   // LED failures change nothing about the scan; a gpiod backend reports its own health.
   const auto set = [&](hal::Led led, hal::LedMode mode, int period_ms) {
-    if (mode == hal::LedMode::on)
-      (void)leds.on(led);
-    else if (mode == hal::LedMode::off)
-      (void)leds.off(led);
-    else
-      (void)leds.blink(led, period_ms);
+    if (mode == hal::LedMode::on) (void)leds.on(led);
+    else if (mode == hal::LedMode::off) (void)leds.off(led);
+    else (void)leds.blink(led, period_ms);
   };
   using M = hal::LedMode;
   const bool busy = s == State::boot || s == State::finalizing || s == State::exporting;
   set(hal::Led::ready, s == State::idle ? M::on : (busy ? M::blink : M::off), kFastBlinkMs);
-  if (s == State::scanning)
-    set(hal::Led::scanning, M::on, 0);
-  else if (s == State::lost_tracking)
-    set(hal::Led::scanning, M::blink, kFastBlinkMs);
-  else if (s == State::paused)
-    set(hal::Led::scanning, M::blink, kSlowBlinkMs);
-  else
-    set(hal::Led::scanning, M::off, 0);
-  if (s == State::error)
-    set(hal::Led::error, M::on, 0);
-  else if (held_after_failure_)
-    set(hal::Led::error, M::blink, kSlowBlinkMs);
-  else
-    set(hal::Led::error, M::off, 0);
+  if (s == State::scanning) set(hal::Led::scanning, M::on, 0);
+  else if (s == State::lost_tracking) set(hal::Led::scanning, M::blink, kFastBlinkMs);
+  else if (s == State::paused) set(hal::Led::scanning, M::blink, kSlowBlinkMs);
+  else set(hal::Led::scanning, M::off, 0);
+  if (s == State::error) set(hal::Led::error, M::on, 0);
+  else if (held_after_failure_) set(hal::Led::error, M::blink, kSlowBlinkMs);
+  else set(hal::Led::error, M::off, 0);
 }
 
 void Appliance::publish_status() {

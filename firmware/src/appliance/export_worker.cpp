@@ -63,10 +63,8 @@ void ExportWorker::run() {
       wake_.wait(lock, [&] { return quit_ || !requests_.empty(); });
       if (!requests_.pop(request)) return;  // quit, nothing left
     }
-    if (request == ExportRequest::finalize)
-      finalize();
-    else
-      write_pending();
+    if (request == ExportRequest::finalize) finalize();
+    else write_pending();
   }
 }
 

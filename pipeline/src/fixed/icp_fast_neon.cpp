@@ -50,12 +50,9 @@ struct Mat3Lanes {
 // Element e of the matrix times x, by lane.
 template <int kE, int kLast8>
 inline float32x4_t times_element(const Mat3Lanes& m, float32x4_t c, float32x4_t x) {
-  if constexpr (kE < 4)
-    return vmulq_laneq_f32(x, m.a, kE);
-  else if constexpr (kE < 8)
-    return vmulq_laneq_f32(x, m.b, kE - 4);
-  else
-    return vmulq_laneq_f32(x, c, kLast8);
+  if constexpr (kE < 4) return vmulq_laneq_f32(x, m.a, kE);
+  else if constexpr (kE < 8) return vmulq_laneq_f32(x, m.b, kE - 4);
+  else return vmulq_laneq_f32(x, c, kLast8);
 }
 
 // Row kRow of the matrix times (x, y, z), as the scalar body rounds it.

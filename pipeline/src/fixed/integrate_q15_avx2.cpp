@@ -112,8 +112,7 @@ struct Avx2Row {
   const Avx2Constants& k;
   __attribute__((target("avx2,fma"))) void operator()(float x0, float y0, float z0, int count, std::int16_t* sdf,
                                                       std::uint8_t* weight) const {
-    if (count == kRowMax)
-      integrate_row_avx2(p, k, x0, y0, z0, sdf, weight);
+    if (count == kRowMax) integrate_row_avx2(p, k, x0, y0, z0, sdf, weight);
     else  // a row cut by the volume's border
       integrate_row_scalar(p, x0, y0, z0, count, sdf, weight);
   }

@@ -80,8 +80,7 @@ inline void integrate_row_neon(const IntegrateRowParams& p, float x0, float y0, 
 struct NeonRow {
   const IntegrateRowParams& p;
   void operator()(float x0, float y0, float z0, int count, std::int16_t* sdf, std::uint8_t* weight) const {
-    if (count == kRowMax)
-      integrate_row_neon(p, x0, y0, z0, sdf, weight);
+    if (count == kRowMax) integrate_row_neon(p, x0, y0, z0, sdf, weight);
     else  // a row cut by the volume's border
       integrate_row_scalar(p, x0, y0, z0, count, sdf, weight);
   }

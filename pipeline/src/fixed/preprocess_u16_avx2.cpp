@@ -84,10 +84,8 @@ void reduce_depth_u16_avx2(DepthView in_mm, const ReduceU16Params& p, ImageView<
     std::uint16_t* out = out_q.row(y);
     const bool rows_inside = 2 * y >= p.y_begin && 2 * y + 2 <= p.y_end;
     int x_done = xa;
-    if (rows_inside)
-      reduce_row_2x2(in_mm.row(2 * y), in_mm.row(2 * y + 1), xa, xb, p, out, x_done);
-    else
-      x_done = 0;
+    if (rows_inside) reduce_row_2x2(in_mm.row(2 * y), in_mm.row(2 * y + 1), xa, xb, p, out, x_done);
+    else x_done = 0;
     for (int x = 0; x < (rows_inside ? xa : 0); ++x) out[x] = reduce_u16_at(in_mm, x, y, p);
     for (int x = x_done; x < out_q.width; ++x) out[x] = reduce_u16_at(in_mm, x, y, p);
   }

@@ -39,8 +39,7 @@ void march_interleaved(Rays& rays, const MarchParams& mp, bool vector, int width
   static_assert(TileOrder::kGroup == 4);
   int u0 = 0, v = 0, count = 0;
   while (order.next(u0, v, count)) {
-    if (vector)
-      rays.start_lanes(u0, v, count, lane_slots);
+    if (vector) rays.start_lanes(u0, v, count, lane_slots);
     else
       for (int i = 0; i < count; ++i) rays.start(u0 + i, v, lanes[i]);
     bool running = true;
@@ -48,10 +47,8 @@ void march_interleaved(Rays& rays, const MarchParams& mp, bool vector, int width
       running = false;
       for (int i = 0; i < count; ++i) {
         if (lanes[i].state != March::kRunning) continue;
-        if (vector)
-          advance<true>(vol, mp, lanes[i]);
-        else
-          advance<false>(vol, mp, lanes[i]);
+        if (vector) advance<true>(vol, mp, lanes[i]);
+        else advance<false>(vol, mp, lanes[i]);
         running = running || lanes[i].state == March::kRunning;
       }
     }

@@ -13,12 +13,9 @@ int main(int argc, char** argv) {
     return 1;
   }
   scanforge::command_t command{};
-  if (std::strcmp(argv[2], "start") == 0)
-    command.command = scanforge::command_t::START;
-  else if (std::strcmp(argv[2], "stop") == 0)
-    command.command = scanforge::command_t::STOP;
-  else if (std::strcmp(argv[2], "export") == 0)
-    command.command = scanforge::command_t::EXPORT;
+  if (std::strcmp(argv[2], "start") == 0) command.command = scanforge::command_t::START;
+  else if (std::strcmp(argv[2], "stop") == 0) command.command = scanforge::command_t::STOP;
+  else if (std::strcmp(argv[2], "export") == 0) command.command = scanforge::command_t::EXPORT;
   else {
     std::fprintf(stderr, "%s: unknown command '%s'\n", argv[0], argv[2]);
     return 1;

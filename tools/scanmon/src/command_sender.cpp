@@ -9,14 +9,10 @@
 namespace sf::scanmon {
 
 bool parse_command_name(const std::string& name, std::int8_t& out) {
-  if (name == "start")
-    out = scanforge::command_t::START;
-  else if (name == "stop")
-    out = scanforge::command_t::STOP;
-  else if (name == "export")
-    out = scanforge::command_t::EXPORT;
-  else
-    return false;
+  if (name == "start") out = scanforge::command_t::START;
+  else if (name == "stop") out = scanforge::command_t::STOP;
+  else if (name == "export") out = scanforge::command_t::EXPORT;
+  else return false;
   return true;
 }
 

@@ -27,14 +27,10 @@ void Monitor::report_malformed(const std::string& channel, const std::string& re
 
 void Monitor::on_message(const std::string& channel, const void* data, std::size_t size, std::int64_t utime) {
   channels_.count(channel, utime);
-  if (channel == bus::kStatusChannel)
-    on_status(data, size);
-  else if (channel == bus::kPreviewChannel)
-    on_preview(data, size);
-  else if (channel == bus::kMeshChannel)
-    on_mesh_chunk(data, size, utime);
-  else if (channel == bus::kCommandChannel)
-    on_command(data, size);
+  if (channel == bus::kStatusChannel) on_status(data, size);
+  else if (channel == bus::kPreviewChannel) on_preview(data, size);
+  else if (channel == bus::kMeshChannel) on_mesh_chunk(data, size, utime);
+  else if (channel == bus::kCommandChannel) on_command(data, size);
 }
 
 void Monitor::on_status(const void* data, std::size_t size) {
@@ -114,8 +110,7 @@ void Monitor::poll(std::int64_t now_us) {
                              ".." + std::to_string(run.last_chunk);
     if (Status sent = resend_->send_resend(run.mesh_id, run.first_chunk, run.last_chunk); !sent)
       console_.error("scanmon: cannot request a resend of " + what + ": " + sent.message());
-    else
-      console_.line("resend " + what);
+    else console_.line("resend " + what);
   }
 }
 
