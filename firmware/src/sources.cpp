@@ -74,6 +74,7 @@ Status open_replay(const std::string& uri, const SourceOptions& options, std::un
   return open_into(std::make_unique<Replay>(raw_per_metre), uri, out);
 }
 
+Status resolve_first_device(const std::string& uri, std::string& resolved);
 Status open_first_device(const std::string& uri, const SourceOptions& options, std::unique_ptr<hal::DepthSensor>& out);
 bool auto_is_live();
 Status usb_of_first_device(const std::string& uri, hal::usb::UsbDeviceInfo& out);
@@ -91,7 +92,7 @@ Status usb_of_video_node(const std::string& uri, hal::usb::UsbDeviceInfo& out) {
 // openni2 and freenect: the first known camera of that backend on the bus, the one they open
 // without an explicit device.
 Status usb_of_known_camera(const std::string& uri, hal::usb::UsbDeviceInfo& out) {
-  const std::string_view backend = scheme_of(uri);
+  const std::string_view backend = find_scheme(uri)->backend;
   std::vector<hal::usb::UsbDeviceInfo> devices;
   if (Status s = backends::enumerate_usb_cameras(devices); !s) return s;
   for (const hal::usb::UsbDeviceInfo& device : devices) {
@@ -154,6 +155,7 @@ constexpr SourceScheme kSchemes[] = {
      .help = "the first camera any hardware scheme finds",
      .live = &auto_is_live,
      .open = &open_first_device,
+     .resolve = &resolve_first_device,
      .usb_device = &usb_of_first_device},
     {.name = "flaky",
      .usage = "flaky:OPTIONS@URI",
@@ -165,6 +167,24 @@ std::string scheme_list() {
   std::string text;
   for (const SourceScheme& scheme : kSchemes) text += std::string(text.empty() ? "" : ", ") + scheme.usage;
   return text;
+}
+
+// "auto": the first device any hardware scheme finds, in the table's order; with none, one line
+// naming every scheme tried.
+Status resolve_first_device(const std::string& uri, std::string& resolved) {
+  if (has_argument(uri))
+    return {StatusCode::invalid_argument, "source " + quote_text(uri) + ": auto takes no argument"};
+  std::vector<std::string_view> tried;
+  for (const SourceScheme& candidate : kSchemes) {
+    if (!candidate.hardware || !candidate.enumerate) continue;
+    tried.push_back(candidate.name);
+    std::vector<hal::SensorInfo> found;
+    if (!candidate.enumerate(found) || found.empty()) continue;
+    resolved = found.front().uri;
+    return Status::ok();
+  }
+  Status none = hal::no_device_found(tried);
+  return {none.code(), none.message() + "; `scanforge devices` lists what is connected"};
 }
 
 // "auto": opens the device resolve_source picks.
@@ -228,22 +248,7 @@ std::unique_ptr<hal::DepthSensor> make_reconnecting(std::unique_ptr<hal::DepthSe
 Status resolve_source(const std::string& uri, std::string& resolved) {
   resolved = uri;
   const SourceScheme* scheme = find_scheme(uri);
-  if (!scheme || std::string_view(scheme->name) != "auto") return Status::ok();
-  if (has_argument(uri))
-    return {StatusCode::invalid_argument, "source " + quote_text(uri) + ": auto takes no argument"};
-  // The first device any hardware scheme finds, in the table's order; with none, one line
-  // naming every scheme tried.
-  std::vector<std::string_view> tried;
-  for (const SourceScheme& candidate : kSchemes) {
-    if (!candidate.hardware || !candidate.enumerate) continue;
-    tried.push_back(candidate.name);
-    std::vector<hal::SensorInfo> found;
-    if (!candidate.enumerate(found) || found.empty()) continue;
-    resolved = found.front().uri;
-    return Status::ok();
-  }
-  Status none = hal::no_device_found(tried);
-  return {none.code(), none.message() + "; `scanforge devices` lists what is connected"};
+  return scheme && scheme->resolve ? scheme->resolve(uri, resolved) : Status::ok();
 }
 
 Status open_source(const std::string& uri, const SourceOptions& options, std::unique_ptr<hal::DepthSensor>& out) {

@@ -37,6 +37,8 @@ struct SourceScheme {
   // enumerate finds plugged-in devices (auto tries it, hardware is listed first), rather than
   // built-in sources that are always there.
   bool hardware = false;
+  // The URI that a URI of this scheme stands for (auto: the device it finds); nullptr: itself.
+  Status (*resolve)(const std::string& uri, std::string& resolved) = nullptr;
   // The USB device a source of this scheme streams from, for the wedge watch; nullptr: none.
   Status (*usb_device)(const std::string& uri, hal::usb::UsbDeviceInfo& out) = nullptr;
 };
